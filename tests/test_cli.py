@@ -1,0 +1,33 @@
+import re
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from uvs import __version__
+from uvs.cli import main
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_help_and_version():
+    runner = CliRunner()
+    out = runner.invoke(main, ["--help"])
+    assert out.exit_code == 0 and "run" in out.output and "validate" in out.output
+    out = runner.invoke(main, ["--version"])
+    assert __version__ in out.output
+
+
+def test_every_command_has_help_and_is_in_readme():
+    text = README.read_text()
+    for name, command in main.commands.items():
+        assert command.help, name
+        assert re.search(rf"uvs {name}\b", text), f"README does not document 'uvs {name}'"
+
+
+def test_validate_and_run(experiments):
+    runner = CliRunner()
+    out = runner.invoke(main, ["validate", str(experiments / "default.yaml")])
+    assert out.exit_code == 0 and "ok" in out.output
+    out = runner.invoke(main, ["run", str(experiments / "default.yaml")])
+    assert out.exit_code == 0, out.output
+    assert "status: converged" in out.output

@@ -1,0 +1,3 @@
+from uvs.cli import main
+
+main()

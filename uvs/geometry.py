@@ -1,0 +1,69 @@
+"""Poses as plain (4, 4) float64 arrays named by frames (``cam2world``); rotations via scipy."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+
+def transform(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Homogeneous (4, 4) transform from a (3, 3) rotation and a (3,) translation."""
+    out = np.eye(4)
+    out[:3, :3] = rotation
+    out[:3, 3] = translation
+    return out
+
+
+def euler_to_matrix(degrees_xyz) -> np.ndarray:
+    """(3, 3) rotation from extrinsic XYZ Euler angles in degrees."""
+    return Rotation.from_euler("xyz", np.asarray(degrees_xyz, float), degrees=True).as_matrix()
+
+
+def look_at(position, target, up=(0.0, -1.0, 0.0)) -> np.ndarray:
+    """``cam2world`` for a camera at ``position`` looking at ``target``.
+
+    Camera frame: z along the optical axis, x right, y down in the image; ``up`` is the world
+    direction shown as image-up. Raises ValueError for a zero-length view direction or an ``up``
+    parallel to it.
+    """
+    position = np.asarray(position, float)
+    z = np.asarray(target, float) - position
+    if np.linalg.norm(z) < 1e-12:
+        raise ValueError("look_at coincides with the position (zero-length view direction)")
+    z /= np.linalg.norm(z)
+    up = np.asarray(up, float)
+    down = -(up - np.dot(up, z) * z)
+    if np.linalg.norm(down) < 1e-9 * max(1.0, np.linalg.norm(up)):
+        raise ValueError("up is parallel to the view direction")
+    y = down / np.linalg.norm(down)
+    x = np.cross(y, z)
+    return transform(np.column_stack([x, y, z]), position)
+
+
+def invert(a2b: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid (4, 4) transform: ``b2a``."""
+    r = a2b[:3, :3]
+    return transform(r.T, -r.T @ a2b[:3, 3])
+
+
+def apply(a2b: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Map (N, 3) points from frame a to frame b."""
+    return points @ a2b[:3, :3].T + a2b[:3, 3]
+
+
+def motion(translation, rotation_deg) -> np.ndarray:
+    """(4, 4) rigid motion: translation plus a rotation vector given in degrees."""
+    rot = Rotation.from_rotvec(np.deg2rad(np.asarray(rotation_deg, float))).as_matrix()
+    return transform(rot, np.asarray(translation, float))
+
+
+def rotation_angle_deg(a2world: np.ndarray, b2world: np.ndarray) -> float:
+    """Angle in degrees of the relative rotation between two poses."""
+    rel = a2world[:3, :3].T @ b2world[:3, :3]
+    cos = np.clip((np.trace(rel) - 1.0) / 2.0, -1.0, 1.0)
+    return float(np.degrees(np.arccos(cos)))
+
+
+def position_error(a2world: np.ndarray, b2world: np.ndarray) -> float:
+    """Distance between two poses' origins."""
+    return float(np.linalg.norm(a2world[:3, 3] - b2world[:3, 3]))

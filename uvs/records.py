@@ -1,0 +1,84 @@
+"""The record types threaded from controller to log to plots."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the camera tells the controller after a move: all it ever sees.
+
+    ``omega`` is the (6n,) appearance vector; ``fixation_point`` the (2,) image position (px) of
+    the mean landmark centroid and ``fixation_target`` its position in the target image. ``ok`` is
+    False when a landmark could not be measured, with ``reason`` saying which and why.
+    """
+
+    omega: np.ndarray
+    fixation_point: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    fixation_target: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    ok: bool = True
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """What a robot tells the controller about its actuators: names and units, no kinematics.
+
+    ``kinds`` is ``translation`` or ``rotation`` per actuator (which perturbation size and step
+    limit of the spec applies); ``optical_axis`` the actuator that moves mainly along the optical
+    axis, if the robot has one; ``fixation_axes`` the two actuators that move the image mainly
+    along x and y, used for fixation.
+    """
+
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]
+    optical_axis: int | None = None
+    fixation_axes: tuple[int, int] | None = None
+
+    @property
+    def count(self) -> int:
+        return len(self.names)
+
+
+@dataclass(frozen=True)
+class Move:
+    """One commanded robot motion and what followed: the controller's record of a move.
+
+    The runner adds ground truth (``cam2world``, ``joints``) and the ``image`` for the log with
+    :func:`dataclasses.replace`; the controller itself never fills them.
+    """
+
+    move: int  # 1-based count of commanded motions
+    kind: str  # initial | calibration | perturbation | step | fixation
+    command: np.ndarray  # (m,) actuator command of this move
+    omega: np.ndarray  # (6n,) appearance after the move
+    step_limit: np.ndarray  # (m,) limits in force
+    axis: int | None = None  # perturbed or calibrated actuator
+    jacobian: np.ndarray | None = None  # (6n, k) current estimate
+    jacobian_axes: tuple[int, ...] = ()  # actuator of each Jacobian column
+    updated_column: int | None = None  # actuator whose column changed this move (-1: all)
+    note: str = ""
+    cam2world: np.ndarray | None = None
+    target2world: np.ndarray | None = None
+    joints: np.ndarray | None = None
+    image: np.ndarray | None = None
+
+    @property
+    def omega_norm(self) -> float:
+        return float(np.linalg.norm(self.omega))
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a servo run ended."""
+
+    status: str  # converged | max_moves | diverged | lost | interrupted
+    reason: str
+    moves: int
+    omega_norm: float

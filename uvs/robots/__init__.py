@@ -1,0 +1,1 @@
+"""Simulated robots: ``actuate(command)`` moves the camera; no servo logic here."""

@@ -1,0 +1,122 @@
+"""Wire a spec into a simulated run: scene, robot, blind controller, ground-truth evaluation."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from uvs.geometry import position_error, rotation_angle_deg
+from uvs.records import Move, Outcome
+from uvs.robots.free_flyer import FreeFlyer
+from uvs.servo import Controller
+from uvs.sim import Scene
+from uvs.spec import Spec
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Outcome of a run with its ground-truth evaluation (never shown to the controller)."""
+
+    outcome: Outcome
+    position_error: float
+    orientation_error: float  # degrees
+    start_distance: float
+    path_length: float
+
+    @property
+    def path_ratio(self) -> float:
+        return self.path_length / self.start_distance if self.start_distance > 0 else np.inf
+
+    def success(self, position_tol: float = 0.01, orientation_tol: float = 1.0) -> bool:
+        """Within ``position_tol`` of the start-target distance and ``orientation_tol`` deg."""
+        return (self.position_error <= position_tol * self.start_distance
+                and self.orientation_error < orientation_tol)
+
+    def summary(self) -> str:
+        o = self.outcome
+        return (f"status: {o.status} ({o.reason})\n"
+                f"moves: {o.moves}\n"
+                f"final |omega|: {o.omega_norm:.3g}\n"
+                f"position error: {self.position_error:.4g} "
+                f"({100 * self.position_error / max(self.start_distance, 1e-12):.3g}% of the "
+                f"start-target distance {self.start_distance:.4g})\n"
+                f"orientation error: {self.orientation_error:.3g} deg\n"
+                f"path ratio: {self.path_ratio:.3g}")
+
+
+class Run:
+    """One experiment: iterate :meth:`moves`, then read :attr:`result`.
+
+    ``render`` adds each move's image to its record (the log needs it; a benchmark may not).
+    """
+
+    def __init__(self, spec: Spec, render: bool = True,
+                 start2world: np.ndarray | None = None, pixel_noise: float | None = None):
+        self.spec = spec
+        self.render = render
+        self.target2world = spec.target.cam2world()
+        self.start2world = spec.start.cam2world() if start2world is None else start2world
+        noise = spec.camera.pixel_noise if pixel_noise is None else pixel_noise
+        self.scene = Scene(spec.landmark_objects(), spec.intrinsics(), self.target2world,
+                           pixel_noise=noise, bounded=spec.camera.field_of_view == "bounded",
+                           rng=spec.seed)
+        self.robot = FreeFlyer(self.start2world)
+        intr = self.scene.intrinsics
+        calibrated = (intr.focal_length, *intr.principal_point) \
+            if spec.servo.fixation_mode == "computed" else None
+        self.controller = Controller(
+            measure=lambda: self.scene.measure(self.robot.cam2world),
+            actuate=self.robot.actuate,
+            actuators=self.robot.actuators, config=spec.servo_config(),
+            calibrated_camera=calibrated)
+        self.path_length = 0.0
+        self.result: RunResult | None = None
+
+    def first(self) -> Move:
+        """A record of the start pose (move 0) with its image, for the log."""
+        meas = self.scene.measure(self.robot.cam2world)
+        omega = meas.omega if meas else np.zeros(0)
+        return self._with_truth(Move(0, "start", np.zeros(self.robot.actuators.count), omega,
+                                     self.controller.step_limit.copy()))
+
+    def moves(self) -> Iterator[Move]:
+        last = self.robot.cam2world[:3, 3].copy()
+        for move in self.controller.run():
+            here = self.robot.cam2world[:3, 3]
+            self.path_length += float(np.linalg.norm(here - last))
+            last = here.copy()
+            yield self._with_truth(move)
+        self.result = self._evaluate(self.controller.outcome)
+
+    def interrupt(self, reason: str = "interrupted by the user") -> RunResult:
+        c = self.controller
+        self.result = self._evaluate(Outcome("interrupted", reason, c.moves, c.norm()))
+        return self.result
+
+    def _with_truth(self, move: Move) -> Move:
+        image = self.scene.render(self.robot.cam2world) if self.render else None
+        return dataclasses.replace(move, cam2world=self.robot.cam2world.copy(),
+                                   target2world=self.target2world, joints=self.robot.joints,
+                                   image=image)
+
+    def _evaluate(self, outcome: Outcome | None) -> RunResult:
+        assert outcome is not None
+        return RunResult(outcome,
+                         position_error(self.robot.cam2world, self.target2world),
+                         rotation_angle_deg(self.robot.cam2world, self.target2world),
+                         position_error(self.start2world, self.target2world),
+                         self.path_length)
+
+
+def run_spec(spec: Spec, render: bool = False, on_move: Callable[[Move], None] | None = None,
+             **kwargs) -> RunResult:
+    """Run a spec to the end (no log); ``on_move`` sees every record."""
+    run = Run(spec, render=render, **kwargs)
+    for move in run.moves():
+        if on_move is not None:
+            on_move(move)
+    assert run.result is not None
+    return run.result

@@ -1,0 +1,35 @@
+"""Servo settings as plain frozen values (spec.py builds them; the servo imports no YAML)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+METHODS = ("calibration", "perturbation", "broyden")
+
+
+@dataclass(frozen=True)
+class ServoConfig:
+    method: str = "calibration"
+    perturbation_translation: float = 0.1
+    perturbation_rotation: float = 0.5
+    step_translation: float = 1.0
+    step_rotation: float = 5.0
+    adaptive: bool = False
+    grow: float = 1.5
+    shrink: float = 0.5
+    change_high: float = 0.1  # omega change of a full-limit move above which the limit shrinks
+    change_low: float = 0.02  # ... below which it grows
+    limit_range: float = 10.0  # adaptive limits stay within [1/range, range] x the spec's limit
+    tolerance: float = 1e-3
+    max_moves: int = 1000
+    initial_motion: str = "optical_axis"  # optical_axis | none
+    fixation: bool = False
+    fixation_mode: str = "measured"  # measured | computed (calibrated: needs focal length)
+    fixation_tolerance: float = 0.003  # fixation error (fraction of image width) to correct
+    fixation_iterations: int = 3
+    gain: float = 1.0  # broyden step gain
+    excitation: float = 0.3  # broyden: exciting perturbation, fraction of the perturbation size
+    min_perturbation: float = 0.05  # perturbation sizes shrink with error down to this fraction
+    condition_max: float = 1e4  # broyden: recalibrate when cond(L) exceeds this
+    divergence_cycles: int = 30  # cycles without a new best error before stopping as diverged
+    divergence_factor: float = 20.0  # |omega| above this times the initial: diverged at once

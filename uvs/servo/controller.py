@@ -1,0 +1,281 @@
+"""The servo controller: measure, command, record. Blind by construction.
+
+A :class:`Controller` is built from a measurement function (returns a
+:class:`~uvs.records.Measurement`), an actuation function (takes an actuator command), the
+robot's actuator description and the servo settings. Nothing else reaches it: no pose, depth,
+landmark geometry or kinematics. The estimators in :mod:`uvs.servo.estimators` drive it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Generator, Iterator
+
+import numpy as np
+
+from uvs.records import Actuators, Measurement, Move, Outcome
+from uvs.servo.config import ServoConfig
+
+MoveGen = Generator[Move, None, Measurement]
+
+
+class Stop(Exception):
+    """Ends a run: raised inside the move machinery, caught by :meth:`Controller.run`."""
+
+    def __init__(self, status: str, reason: str):
+        super().__init__(reason)
+        self.status, self.reason = status, reason
+
+
+class Controller:
+    """Runs one servo method to the end, yielding a :class:`~uvs.records.Move` per motion."""
+
+    def __init__(self, measure: Callable[[], Measurement],
+                 actuate: Callable[[np.ndarray], object],
+                 actuators: Actuators, config: ServoConfig,
+                 calibrated_camera: tuple[float, float, float] | None = None):
+        # calibrated_camera (focal length, cx, cy in px) is read only by the calibrated
+        # fixation mode ('computed'); the uncalibrated methods never see it.
+        self._measure, self._actuate = measure, actuate
+        self.actuators, self.config = actuators, config
+        self.calibrated_camera = calibrated_camera
+        kinds = np.array([k == "translation" for k in actuators.kinds])
+        self.perturbation = np.where(kinds, config.perturbation_translation,
+                                     config.perturbation_rotation)
+        self.base_limit = np.where(kinds, config.step_translation, config.step_rotation)
+        self.step_limit = self.base_limit.copy()
+        fix = actuators.fixation_axes if config.fixation else None
+        if config.fixation and fix is None:
+            raise ValueError("fixation requested but the robot names no fixation axes")
+        self.fixation_axes: tuple[int, ...] = tuple(fix) if fix else ()
+        self.axes = tuple(j for j in range(actuators.count) if j not in self.fixation_axes)
+        self.moves = 0
+        self.jacobian: np.ndarray | None = None
+        self.fixation_jacobian: np.ndarray | None = None
+        self.initial_velocity = np.zeros(actuators.count)
+        self.outcome: Outcome | None = None
+        self.last = Measurement(omega=np.zeros(0))
+        self.omega0 = 1.0
+        self._best = np.inf
+        self._stalled = 0
+
+    # -- running -------------------------------------------------------------------------
+    def run(self) -> Iterator[Move]:
+        """Yield every move until the run ends; then :attr:`outcome` says how."""
+        from uvs.servo.estimators import STRATEGIES
+
+        try:
+            first = self._measure()
+            if not first:
+                raise Stop("lost", f"before the first move: {first.reason}")
+            self.last = first
+            self.omega0 = max(self.norm(), 1e-12)
+            n = first.omega.size
+            self.rows = np.array([i for i in range(n)
+                                  if not (self.fixation_axes and i % 6 in (4, 5))])
+            if self.norm() < self.config.tolerance:
+                raise Stop("converged", "already at the target appearance")
+            yield from self.fixate()
+            yield from self.initial_motion()
+            yield from STRATEGIES[self.config.method](self)
+        except Stop as stop:
+            self.outcome = Outcome(stop.status, stop.reason, self.moves, self.norm())
+
+    def norm(self) -> float:
+        return float(np.linalg.norm(self.last.omega))
+
+    def move(self, command: np.ndarray, kind: str, axis: int | None = None,
+             update: Callable[[Measurement], int | None] | None = None,
+             note: str = "") -> MoveGen:
+        """Command one motion, measure, let ``update`` refine the estimate, yield the record.
+
+        ``update`` returns the actuator whose Jacobian column it changed (-1 for all), or None.
+        """
+        cfg = self.config
+        if self.moves >= cfg.max_moves:
+            raise Stop("max_moves", f"move budget of {cfg.max_moves} spent at |omega| = "
+                       f"{self.norm():.3g}")
+        command = np.asarray(command, float)
+        self._actuate(command)
+        self.moves += 1
+        meas = self._measure()
+        if not meas:
+            nan = np.full_like(self.last.omega, np.nan)
+            yield self._record(command, kind, axis, nan, None, meas.reason)
+            raise Stop("lost", f"move {self.moves}: {meas.reason}")
+        if not np.all(np.isfinite(meas.omega)):
+            yield self._record(command, kind, axis, meas.omega, None, "omega not finite")
+            raise Stop("diverged", f"move {self.moves}: omega is not finite")
+        updated = update(meas) if update is not None else None
+        self.last = meas
+        yield self._record(command, kind, axis, meas.omega, updated, note)
+        norm = self.norm()
+        if norm < cfg.tolerance:
+            raise Stop("converged", f"|omega| = {norm:.3g} < tolerance {cfg.tolerance:g}")
+        if norm > cfg.divergence_factor * self.omega0:
+            raise Stop("diverged", f"move {self.moves}: |omega| = {norm:.3g} exceeds "
+                       f"{cfg.divergence_factor:g} x its initial {self.omega0:.3g}")
+        return meas
+
+    def _record(self, command, kind, axis, omega, updated, note) -> Move:
+        jac = None if self.jacobian is None else self.jacobian.copy()
+        axes = self.axes if jac is not None else ()
+        return Move(move=self.moves, kind=kind, command=command.copy(), omega=omega.copy(),
+                    step_limit=self.step_limit.copy(), axis=axis, jacobian=jac,
+                    jacobian_axes=axes, updated_column=updated, note=note)
+
+    def end_cycle(self) -> None:
+        """Divergence check at the end of each cycle of the method."""
+        norm = self.norm()
+        if norm < self._best * (1.0 - 1e-3):
+            self._best, self._stalled = norm, 0
+            return
+        self._stalled += 1
+        if self._stalled >= self.config.divergence_cycles:
+            raise Stop("diverged", f"no improvement on the best |omega| = {self._best:.3g} for "
+                       f"{self._stalled} cycles (now {norm:.3g})")
+
+    # -- shared pieces of the methods ----------------------------------------------------
+    def command(self, values: np.ndarray, axes: tuple[int, ...] | None = None) -> np.ndarray:
+        """Full actuator command with ``values`` on ``axes`` (default: the servoed axes)."""
+        out = np.zeros(self.actuators.count)
+        out[list(self.axes if axes is None else axes)] = values
+        return out
+
+    def limit(self, step: np.ndarray, axes: tuple[int, ...] | None = None) -> np.ndarray:
+        """Scale a step uniformly so that no axis exceeds its step limit (keeps its direction)."""
+        lim = self.step_limit[list(self.axes if axes is None else axes)]
+        ratio = float(np.max(np.abs(step) / lim)) if step.size else 0.0
+        return step / ratio if ratio > 1.0 else step
+
+    def error_scale(self) -> float:
+        """Fraction by which perturbations shrink: the remaining error, within limits."""
+        return float(np.clip(self.norm() / self.omega0, self.config.min_perturbation, 1.0))
+
+    def perturbation_size(self, axis: int, column: np.ndarray | None = None,
+                          fraction: float = 0.3) -> float:
+        """Size of a deliberate move along ``axis`` that follows the remaining error.
+
+        With a column estimate, the move whose predicted appearance change is ``fraction`` of
+        the current |omega| (never above the spec's perturbation size); without one, the spec's
+        size scaled by the remaining error.
+        """
+        size = self.perturbation[axis] * self.error_scale()
+        if column is not None:
+            gain = float(np.linalg.norm(column[self.rows]))
+            if gain > 0:
+                size = min(self.perturbation[axis], fraction * self.norm() / gain)
+        return size
+
+    def adapt(self, axis: int, column: np.ndarray) -> None:
+        """Adaptive step limits: slow an axis whose motion changes the appearance a lot."""
+        cfg = self.config
+        if not cfg.adaptive:
+            return
+        change = float(np.linalg.norm(column[self.rows])) * self.step_limit[axis]
+        if change > cfg.change_high:
+            self.step_limit[axis] *= cfg.shrink
+        elif change < cfg.change_low:
+            self.step_limit[axis] *= cfg.grow
+        lo, hi = self.base_limit[axis] / cfg.limit_range, self.base_limit[axis] * cfg.limit_range
+        self.step_limit[axis] = float(np.clip(self.step_limit[axis], lo, hi))
+
+    def calibrate(self, sign: float = 1.0, scale: float = 1.0) -> Generator[Move, None, np.ndarray]:
+        """Deliberate moves along each servoed axis in turn; returns the (6n, k) Jacobian.
+
+        Moves are chained (each column from consecutive measurements); ``sign`` alternates
+        between calls so that the calibration moves do not add up to a drift.
+        """
+        n = self.last.omega.size
+        jac = np.zeros((n, len(self.axes))) if self.jacobian is None else self.jacobian.copy()
+        self.jacobian = jac
+        for col, j in enumerate(self.axes):
+            delta = sign * self.perturbation[j] * scale
+            before = self.last.omega
+
+            def update(meas: Measurement, col=col, j=j, delta=delta, before=before) -> int:
+                jac[:, col] = (meas.omega - before) / delta
+                self.adapt(j, jac[:, col])
+                return j
+
+            cmd = np.zeros(self.actuators.count)
+            cmd[j] = delta
+            yield from self.move(cmd, "calibration", axis=j, update=update)
+        return jac
+
+    def solve(self, jac: np.ndarray) -> np.ndarray:
+        """Least-squares move that nulls omega: ``-pinv(L) omega`` on the servoed rows."""
+        return -np.linalg.pinv(jac[self.rows]) @ self.last.omega[self.rows]
+
+    def initial_motion(self) -> Iterator[Move]:
+        """One move along the optical axis, towards the landmarks if they look too small."""
+        opt = self.actuators.optical_axis
+        if self.config.initial_motion != "optical_axis" or opt is None or opt not in self.axes:
+            return
+        div = float(np.mean(self.last.omega[0::6]))
+        if abs(div) < self.config.tolerance:
+            return
+        self.initial_velocity[opt] = -np.sign(div) * self.step_limit[opt]
+        yield from self.move(self.initial_velocity.copy(), "initial", axis=opt,
+                             note=f"div = {div:.3g}")
+
+    # -- fixation ------------------------------------------------------------------------
+    def fixation_error(self) -> np.ndarray:
+        """(2,) mean landmark centroid displacement over the image width, from omega."""
+        om = self.last.omega
+        return np.array([om[4::6].mean(), om[5::6].mean()])
+
+    def fixate(self) -> Iterator[Move]:
+        """Rotate on the fixation axes until the fixation point sits at its target position."""
+        cfg = self.config
+        if not self.fixation_axes:
+            return
+        fa = self.fixation_axes
+        for _ in range(cfg.fixation_iterations):
+            err = self.fixation_error()
+            # the tolerance tightens as the rest of omega settles, so the run can converge
+            rest = float(np.linalg.norm(self.last.omega[self.rows]))
+            if np.linalg.norm(err) < min(cfg.fixation_tolerance, max(rest, cfg.tolerance / 4)):
+                return
+            if cfg.fixation_mode == "computed":
+                step = self._computed_fixation()
+            else:
+                if self.fixation_jacobian is None or abs(np.linalg.det(
+                        self.fixation_jacobian)) < 1e-12:
+                    yield from self._measure_fixation_jacobian()
+                    err = self.fixation_error()
+                step = -np.linalg.solve(self.fixation_jacobian, err)
+            step = self.limit(step, fa)
+            before = err
+            g = self.fixation_jacobian
+
+            def update(meas: Measurement, step=step, before=before, g=g) -> None:
+                if g is None:
+                    return None
+                om = meas.omega
+                change = np.array([om[4::6].mean(), om[5::6].mean()]) - before
+                g += np.outer(change - g @ step, step) / float(step @ step)
+                return None
+
+            yield from self.move(self.command(step, fa), "fixation", update=update)
+
+    def _measure_fixation_jacobian(self) -> Iterator[Move]:
+        g = np.zeros((2, 2))
+        for col, j in enumerate(self.fixation_axes):
+            delta = self.perturbation[j]
+            before = self.fixation_error()
+            cmd = np.zeros(self.actuators.count)
+            cmd[j] = delta
+            yield from self.move(cmd, "fixation", axis=j)
+            g[:, col] = (self.fixation_error() - before) / delta
+        self.fixation_jacobian = g
+
+    def _computed_fixation(self) -> np.ndarray:
+        """The paper's calibrated fixation: rotation angles from the focal length (free flyer)."""
+        if self.calibrated_camera is None:
+            raise Stop("lost", "computed fixation needs the focal length (calibrated mode)")
+        f, cx, cy = self.calibrated_camera
+        pp = np.array([cx, cy])
+        cur, tgt = self.last.fixation_point - pp, self.last.fixation_target - pp
+        ry = np.degrees(np.arctan2(cur[0], f) - np.arctan2(tgt[0], f))
+        rx = -np.degrees(np.arctan2(cur[1], f) - np.arctan2(tgt[1], f))
+        return np.array([rx, ry])

@@ -1,0 +1,136 @@
+"""The servo methods: how each estimates the image-motor Jacobian and moves.
+
+- ``calibration``: m deliberate moves per iteration, one per axis, then ``-pinv(L) omega``.
+- ``perturbation``: the paper's section 3.2. The camera moves continuously at a speed per axis;
+  one axis at a time is perturbed, its column estimated from the perturbed moves' effect against
+  the unperturbed trajectory, and that axis' speed updated.
+- ``broyden``: one calibration sweep, then rank-one secant updates of the whole Jacobian after
+  every move (after Jaegersand & Nelson), with small exciting perturbations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from uvs.records import Measurement, Move
+from uvs.servo.controller import Controller
+
+
+def calibration(c: Controller) -> Iterator[Move]:
+    sign = 1.0
+    while True:
+        yield from c.fixate()
+        jac = yield from c.calibrate(sign)
+        sign = -sign
+        yield from c.move(c.command(c.limit(c.solve(jac))), "step")
+        c.end_cycle()
+
+
+def perturbation(c: Controller) -> Iterator[Move]:
+    """Perturbed continuous motion.
+
+    Each axis j in turn gets a pair of perturbed moves, ``v + d e_j`` then ``v - d e_j``, about
+    the current speeds ``v``. Their appearance changes differ by ``2 d L_j`` whatever ``v`` does,
+    so ``L_j = (change_plus - change_minus) / (2 d)``: the paper's comparison of a perturbed move
+    with the unperturbed trajectory, with balanced signs so the perturbations add no drift.
+
+    Speeds are updated per axis (Gauss-Seidel): the speed of j is set so that, at the current
+    speeds of the other axes, the predicted appearance after one full cycle of H = 2k moves is
+    as close to the target as axis j alone can make it. Spreading the move over the H moves until
+    the axis comes round again is what keeps it from overshooting. Perturbations shrink with the
+    remaining error so that the camera can settle.
+    """
+    k = len(c.axes)
+    horizon = 2 * k
+    speed = c.initial_velocity[list(c.axes)].copy()
+    n = c.last.omega.size
+    jac = np.zeros((n, k))
+    known = np.zeros(k, bool)
+    c.jacobian = jac
+    rows = c.rows
+    sign = 1.0
+    while True:
+        for col, j in enumerate(c.axes):
+            yield from c.fixate()
+            delta = sign * c.perturbation_size(j, jac[:, col] if known[col] else None)
+            start = c.last.omega
+            plus = np.zeros(k)
+            plus[col] = delta
+            yield from c.move(c.command(speed + plus), "perturbation", axis=j)
+            middle = c.last.omega
+
+            def update(meas: Measurement, col=col, j=j, delta=delta, start=start,
+                       middle=middle) -> int:
+                jac[:, col] = ((middle - start) - (meas.omega - middle)) / (2.0 * delta)
+                known[col] = True
+                c.adapt(j, jac[:, col])
+                return j
+
+            yield from c.move(c.command(speed - plus), "perturbation", axis=j, update=update)
+            lj = jac[rows, col]
+            denom = float(lj @ lj)
+            if denom > 0:
+                predicted = c.last.omega[rows] + horizon * (jac[rows][:, known] @ speed[known])
+                speed[col] -= float(lj @ predicted) / (horizon * denom)
+                lim = c.step_limit[j]
+                speed[col] = float(np.clip(speed[col], -lim, lim))
+        sign = -sign
+        c.end_cycle()
+
+
+def broyden(c: Controller) -> Iterator[Move]:
+    """Secant updates of the whole Jacobian after every move.
+
+    Guards: the update is made in axis units normalised by the perturbation sizes (so that
+    translations and rotations weigh alike); a move too small to carry information, or whose
+    observed change disagrees with the prediction by more than ``reject_ratio`` times the change
+    itself, is not used; three rejections in a row, or a condition number of the normalised
+    Jacobian above ``condition_max``, trigger a fresh calibration sweep.
+    """
+    reject_ratio = 5.0
+    cfg = c.config
+    scale = c.perturbation[list(c.axes)]
+    yield from c.fixate()
+    jac = yield from c.calibrate(1.0)
+    k = len(c.axes)
+    turn, sign, rejected = 0, 1.0, 0
+    while True:
+        yield from c.fixate()
+        if rejected >= 3 or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
+            sign = -sign
+            jac = yield from c.calibrate(sign, c.error_scale())
+            rejected = 0
+        step = c.limit(cfg.gain * c.solve(jac))
+        excite = np.zeros(k)
+        excite[turn] = sign * cfg.excitation * c.perturbation_size(c.axes[turn], jac[:, turn])
+        step = c.limit(step + excite)
+        turn = (turn + 1) % k
+        if turn == 0:
+            sign = -sign
+        before = c.last.omega
+
+        def update(meas: Measurement, step=step, before=before) -> int | None:
+            nonlocal rejected
+            change = meas.omega - before
+            unit = step / scale
+            if float(unit @ unit) < 1e-6:
+                return None
+            residual = change - jac @ step
+            if np.linalg.norm(residual[c.rows]) > reject_ratio * np.linalg.norm(change[c.rows]):
+                rejected += 1
+                return None
+            rejected = 0
+            jac[:] += np.outer(residual, unit / scale) / float(unit @ unit)
+            return -1
+
+        yield from c.move(c.command(step), "step", update=update)
+        c.end_cycle()
+
+
+STRATEGIES: dict[str, Callable[[Controller], Iterator[Move]]] = {
+    "calibration": calibration,
+    "perturbation": perturbation,
+    "broyden": broyden,
+}

@@ -1,0 +1,262 @@
+"""YAML experiment specs: validated, frozen, with errors that name the file and key path.
+
+This is the only module that imports yaml. :func:`load_spec` returns a :class:`Spec`; its
+``landmarks()``, ``intrinsics()``, ``start_pose()``, ``target_pose()`` and ``servo_config()``
+build the plain objects the simulator and controller use.
+"""
+
+from __future__ import annotations
+
+import difflib
+import types
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from uvs.camera import Intrinsics, depths
+from uvs.errors import SpecError
+from uvs.geometry import euler_to_matrix, look_at, transform
+from uvs.landmarks import Landmark
+from uvs.servo.config import ServoConfig
+
+Vec3 = tuple[float, float, float]
+Positive = Annotated[float, Field(gt=0)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class CameraSpec(Strict):
+    resolution: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] = (640, 480)
+    focal_length: Positive = 800.0
+    projection: Literal["perspective", "weak_perspective"] = "perspective"
+    field_of_view: Literal["unbounded", "bounded"] = "unbounded"
+    pixel_noise: Annotated[float, Field(ge=0)] = 0.0
+
+
+class LandmarkSpec(Strict):
+    vertices: list[tuple[float, float]]
+    position: Vec3 = (0.0, 0.0, 0.0)
+    rotation: Vec3 = (0.0, 0.0, 0.0)
+
+    @field_validator("vertices")
+    @classmethod
+    def _polygon(cls, v: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        if len(v) < 3:
+            raise ValueError(f"a landmark needs at least 3 vertices, got {len(v)}")
+        pts = np.asarray(v, float)
+        centred = pts - pts.mean(axis=0)
+        sv = np.linalg.svd(centred, compute_uv=False)
+        if sv[-1] <= 1e-9 * max(sv[0], 1e-12):
+            raise ValueError("the vertices are collinear")
+        return v
+
+
+class RobotSpec(Strict):
+    model: Literal["free_flyer"] = "free_flyer"
+
+
+class PoseSpec(Strict):
+    position: Vec3
+    rotation: Vec3 | None = None
+    look_at: Vec3 | None = None
+    up: Vec3 = (0.0, -1.0, 0.0)
+
+    @model_validator(mode="after")
+    def _one_orientation(self) -> PoseSpec:
+        if (self.rotation is None) == (self.look_at is None):
+            raise ValueError("give exactly one of rotation or look_at")
+        if self.look_at is not None:
+            look_at(self.position, self.look_at, self.up)  # raises ValueError with the reason
+        return self
+
+    def cam2world(self) -> np.ndarray:
+        if self.look_at is not None:
+            return look_at(self.position, self.look_at, self.up)
+        assert self.rotation is not None
+        return transform(euler_to_matrix(self.rotation), np.asarray(self.position, float))
+
+
+class PerturbationSpec(Strict):
+    translation: Positive = 0.1
+    rotation: Positive = 0.5
+
+
+class StepLimitSpec(Strict):
+    translation: Positive = 1.0
+    rotation: Positive = 5.0
+    adaptive: bool = False
+    grow: Annotated[float, Field(gt=1)] = 1.5
+    shrink: Annotated[float, Field(gt=0, lt=1)] = 0.5
+    change_high: Positive = 0.1
+    change_low: Positive = 0.02
+    range: Annotated[float, Field(ge=1)] = 10.0
+
+    @model_validator(mode="after")
+    def _order(self) -> StepLimitSpec:
+        if self.change_low >= self.change_high:
+            raise ValueError("change_low must be below change_high")
+        return self
+
+
+class DivergenceSpec(Strict):
+    cycles: Annotated[int, Field(gt=0)] = 30
+    factor: Annotated[float, Field(gt=1)] = 20.0
+
+
+class ServoSpec(Strict):
+    method: Literal["calibration", "perturbation", "broyden"] = "calibration"
+    perturbation: PerturbationSpec = PerturbationSpec()
+    step_limit: StepLimitSpec = StepLimitSpec()
+    tolerance: Positive = 1e-3
+    max_moves: Annotated[int, Field(gt=0)] = 1000
+    initial_motion: Literal["optical_axis", "none"] = "optical_axis"
+    fixation: bool = False
+    fixation_mode: Literal["measured", "computed"] = "measured"
+    fixation_tolerance: Positive = 0.003
+    gain: Annotated[float, Field(gt=0, le=2)] = 1.0
+    excitation: Annotated[float, Field(ge=0)] = 0.3
+    min_perturbation: Annotated[float, Field(gt=0, le=1)] = 0.05
+    divergence: DivergenceSpec = DivergenceSpec()
+
+
+class LogSpec(Strict):
+    dir: str = "logs"
+
+
+class Spec(Strict):
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
+    seed: Annotated[int, Field(ge=0)] = 0
+    camera: CameraSpec = CameraSpec()
+    landmarks: Annotated[list[LandmarkSpec], Field(min_length=1)]
+    robot: RobotSpec = RobotSpec()
+    target: PoseSpec
+    start: PoseSpec
+    features: Literal["points"] = "points"
+    servo: ServoSpec = ServoSpec()
+    log: LogSpec = LogSpec()
+
+    # -- builders --------------------------------------------------------------------------
+    def landmark_objects(self) -> list[Landmark]:
+        return [Landmark(np.asarray(lm.vertices, float),
+                         transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float)))
+                for lm in self.landmarks]
+
+    def intrinsics(self) -> Intrinsics:
+        w, h = self.camera.resolution
+        return Intrinsics(w, h, self.camera.focal_length, self.camera.projection)
+
+    def servo_config(self) -> ServoConfig:
+        s = self.servo
+        return ServoConfig(
+            method=s.method,
+            perturbation_translation=s.perturbation.translation,
+            perturbation_rotation=s.perturbation.rotation,
+            step_translation=s.step_limit.translation, step_rotation=s.step_limit.rotation,
+            adaptive=s.step_limit.adaptive, grow=s.step_limit.grow, shrink=s.step_limit.shrink,
+            change_high=s.step_limit.change_high, change_low=s.step_limit.change_low,
+            limit_range=s.step_limit.range, tolerance=s.tolerance, max_moves=s.max_moves,
+            initial_motion=s.initial_motion, fixation=s.fixation, fixation_mode=s.fixation_mode,
+            fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
+            min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
+            divergence_factor=s.divergence.factor)
+
+
+def _key_path(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The spec model class found by walking a key path (for 'did you mean')."""
+    model: Any = Spec
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        model = _unwrap(field.annotation)
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
+def _unwrap(tp: Any) -> Any:
+    while True:
+        origin = typing.get_origin(tp)
+        if origin is Annotated:
+            tp = typing.get_args(tp)[0]
+        elif origin in (list, typing.Union, types.UnionType):
+            args = [a for a in typing.get_args(tp) if a is not type(None)]
+            tp = args[0]
+        else:
+            return tp
+
+
+def _describe(err: dict[str, Any]) -> tuple[str, str]:
+    loc = tuple(err["loc"])
+    if err["type"] == "extra_forbidden":
+        key = str(loc[-1])
+        parent = _model_at(loc[:-1])
+        msg = f"unknown key '{key}'"
+        if parent is not None:
+            close = difflib.get_close_matches(key, list(parent.model_fields), n=1, cutoff=0.6)
+            if close:
+                msg += f" (did you mean '{close[0]}'?)"
+            msg += "; allowed: " + ", ".join(parent.model_fields)
+        return _key_path(loc), msg
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if err["type"] not in ("missing", "value_error") and "input" in err:
+        msg += f" (got {err['input']!r})"
+    return _key_path(loc), msg
+
+
+def parse_spec(text: str, path: str = "<spec>") -> Spec:
+    """Validate YAML text; raises :class:`SpecError` naming ``path``, the key and the problem."""
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise SpecError(path, "", f"not valid YAML: {where}{problem}") from None
+    if not isinstance(raw, dict):
+        raise SpecError(path, "", "the spec must be a mapping of keys (name, landmarks, ...)")
+    try:
+        spec = Spec.model_validate(raw)
+    except ValidationError as exc:
+        errors = exc.errors()
+        key, problem = _describe(dict(errors[0]))
+        if len(errors) > 1:
+            problem += f" (and {len(errors) - 1} more problem{'s' * (len(errors) > 2)})"
+        raise SpecError(path, key, problem) from None
+    _check_visibility(spec, path)
+    return spec
+
+
+def _check_visibility(spec: Spec, path: str) -> None:
+    for which in ("start", "target"):
+        pose = getattr(spec, which).cam2world()
+        for i, lm in enumerate(spec.landmark_objects()):
+            if np.any(depths(lm.world_vertices(), pose) <= 0):
+                raise SpecError(path, which, f"landmark {i} is (partly) behind the camera")
+
+
+def load_spec(path: str | Path) -> tuple[Spec, str]:
+    """Read and validate a spec file; returns the spec and its verbatim text."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SpecError(str(p), "", f"cannot read: {exc.strerror or exc}") from None
+    return parse_spec(text, str(p)), text
