@@ -16,6 +16,7 @@ from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo.config import ServoConfig
 
 MoveGen = Generator[Move, None, Measurement]
+INITIAL_SPEED = 0.25  # initial speed along the optical axis, as a fraction of its step limit
 
 
 class Stop(Exception):
@@ -75,7 +76,8 @@ class Controller:
             if self.norm() < self.config.tolerance:
                 raise Stop("converged", "already at the target appearance")
             yield from self.fixate()
-            yield from self.initial_motion()
+            if self.config.method == "perturbation":
+                yield from self.initial_motion()
             yield from STRATEGIES[self.config.method](self)
         except Stop as stop:
             self.outcome = Outcome(stop.status, stop.reason, self.moves, self.norm())
@@ -207,14 +209,18 @@ class Controller:
         return -np.linalg.pinv(jac[self.rows]) @ self.last.omega[self.rows]
 
     def initial_motion(self) -> Iterator[Move]:
-        """One move along the optical axis, towards the landmarks if they look too small."""
+        """One move along the optical axis, towards the landmarks if they look too small.
+
+        This sets the initial speed of the perturbation method's continuous trajectory; the
+        calibration and broyden methods compute each step whole and have no initial speed.
+        """
         opt = self.actuators.optical_axis
         if self.config.initial_motion != "optical_axis" or opt is None or opt not in self.axes:
             return
         div = float(np.mean(self.last.omega[0::6]))
         if abs(div) < self.config.tolerance:
             return
-        self.initial_velocity[opt] = -np.sign(div) * self.step_limit[opt]
+        self.initial_velocity[opt] = -np.sign(div) * self.step_limit[opt] * INITIAL_SPEED
         yield from self.move(self.initial_velocity.copy(), "initial", axis=opt,
                              note=f"div = {div:.3g}")
 

@@ -28,22 +28,28 @@ def calibration(c: Controller) -> Iterator[Move]:
         c.end_cycle()
 
 
+HORIZON_CYCLES = 2  # speeds aim to close the error over this many cycles
+
+
 def perturbation(c: Controller) -> Iterator[Move]:
     """Perturbed continuous motion.
 
-    Each axis j in turn gets a pair of perturbed moves, ``v + d e_j`` then ``v - d e_j``, about
-    the current speeds ``v``. Their appearance changes differ by ``2 d L_j`` whatever ``v`` does,
-    so ``L_j = (change_plus - change_minus) / (2 d)``: the paper's comparison of a perturbed move
-    with the unperturbed trajectory, with balanced signs so the perturbations add no drift.
+    Each axis j in turn gets three moves about the current speeds ``v``: ``v`` (the unperturbed
+    reference), ``v + d e_j`` and ``v - d e_j``. The paper compares the perturbed move's change
+    with the previous unperturbed move's; measured here, the curvature of a trajectory moving at
+    speed swamps a small perturbation that way (the second difference ``v'Hv`` is as large as
+    ``d L_j``). So the unperturbed position at the perturbed move is interpolated
+    quadratically through the three on-trajectory points (t = 0, 1, 3) and compared with what
+    was seen there. The minus move returns to the trajectory, so perturbations add no drift.
 
     Speeds are updated per axis (Gauss-Seidel): the speed of j is set so that, at the current
-    speeds of the other axes, the predicted appearance after one full cycle of H = 2k moves is
-    as close to the target as axis j alone can make it. Spreading the move over the H moves until
+    speeds of the other axes, the predicted appearance after HORIZON_CYCLES cycles (H moves) is
+    as close to the target as axis j alone can make it. Spreading the move over the moves until
     the axis comes round again is what keeps it from overshooting. Perturbations shrink with the
     remaining error so that the camera can settle.
     """
     k = len(c.axes)
-    horizon = 2 * k
+    horizon = HORIZON_CYCLES * 3 * k
     speed = c.initial_velocity[list(c.axes)].copy()
     n = c.last.omega.size
     jac = np.zeros((n, k))
@@ -55,15 +61,20 @@ def perturbation(c: Controller) -> Iterator[Move]:
         for col, j in enumerate(c.axes):
             yield from c.fixate()
             delta = sign * c.perturbation_size(j, jac[:, col] if known[col] else None)
-            start = c.last.omega
             plus = np.zeros(k)
             plus[col] = delta
+            f0 = c.last.omega
+            yield from c.move(c.command(speed), "perturbation", axis=j, note="reference")
+            f1 = c.last.omega
             yield from c.move(c.command(speed + plus), "perturbation", axis=j)
-            middle = c.last.omega
+            f2 = c.last.omega
 
-            def update(meas: Measurement, col=col, j=j, delta=delta, start=start,
-                       middle=middle) -> int:
-                jac[:, col] = ((middle - start) - (meas.omega - middle)) / (2.0 * delta)
+            def update(meas: Measurement, col=col, j=j, delta=delta, f0=f0, f1=f1,
+                       f2=f2) -> int:
+                # where the unperturbed trajectory would have been at f2, by quadratic
+                # interpolation through the three points on it (t = 0, 1, 3)
+                expected = f1 + (meas.omega - f0) / 3.0
+                jac[:, col] = (f2 - expected) / delta
                 known[col] = True
                 c.adapt(j, jac[:, col])
                 return j
@@ -80,22 +91,27 @@ def perturbation(c: Controller) -> Iterator[Move]:
         c.end_cycle()
 
 
+INITIAL_SWEEP = 0.25  # first sweep at a quarter of the perturbation size: measured path ratio 1.26 -> 1.19
+
+
 def broyden(c: Controller) -> Iterator[Move]:
-    """Secant updates of the whole Jacobian after every move.
+    """Secant updates of the whole Jacobian after every move, within a trust region.
 
     Guards: the update is made in axis units normalised by the perturbation sizes (so that
     translations and rotations weigh alike); a move too small to carry information, or whose
     observed change disagrees with the prediction by more than ``reject_ratio`` times the change
     itself, is not used; three rejections in a row, or a condition number of the normalised
-    Jacobian above ``condition_max``, trigger a fresh calibration sweep.
+    Jacobian above ``condition_max``, trigger a fresh calibration sweep. A trust factor on the
+    step limits halves when a step reduces |omega| by less than a quarter of what the estimate
+    predicted, and grows back when the prediction holds, so a stale estimate cannot overshoot.
     """
     reject_ratio = 5.0
     cfg = c.config
     scale = c.perturbation[list(c.axes)]
     yield from c.fixate()
-    jac = yield from c.calibrate(1.0)
+    jac = yield from c.calibrate(1.0, INITIAL_SWEEP)
     k = len(c.axes)
-    turn, sign, rejected = 0, 1.0, 0
+    turn, sign, rejected, trust = 0, 1.0, 0, 1.0
     while True:
         yield from c.fixate()
         if rejected >= 3 or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
@@ -103,6 +119,9 @@ def broyden(c: Controller) -> Iterator[Move]:
             jac = yield from c.calibrate(sign, c.error_scale())
             rejected = 0
         step = c.limit(cfg.gain * c.solve(jac))
+        reach = float(np.max(np.abs(step) / c.step_limit[list(c.axes)]))
+        if reach > trust:
+            step = step * (trust / reach)
         excite = np.zeros(k)
         excite[turn] = sign * cfg.excitation * c.perturbation_size(c.axes[turn], jac[:, turn])
         step = c.limit(step + excite)
@@ -110,6 +129,8 @@ def broyden(c: Controller) -> Iterator[Move]:
         if turn == 0:
             sign = -sign
         before = c.last.omega
+        rows = c.rows
+        predicted = float(np.linalg.norm(before[rows]) - np.linalg.norm((before + jac @ step)[rows]))
 
         def update(meas: Measurement, step=step, before=before) -> int | None:
             nonlocal rejected
@@ -118,7 +139,7 @@ def broyden(c: Controller) -> Iterator[Move]:
             if float(unit @ unit) < 1e-6:
                 return None
             residual = change - jac @ step
-            if np.linalg.norm(residual[c.rows]) > reject_ratio * np.linalg.norm(change[c.rows]):
+            if np.linalg.norm(residual[rows]) > reject_ratio * np.linalg.norm(change[rows]):
                 rejected += 1
                 return None
             rejected = 0
@@ -126,6 +147,13 @@ def broyden(c: Controller) -> Iterator[Move]:
             return -1
 
         yield from c.move(c.command(step), "step", update=update)
+        actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
+        if predicted > 0:
+            ratio = actual / predicted
+            if ratio < 0.25:
+                trust = max(trust * 0.5, 1e-3)
+            elif ratio > 0.75:
+                trust = min(trust * 2.0, 1.0)
         c.end_cycle()
 
 
