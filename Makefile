@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint bench clean
+.PHONY: install run test lint bench clean node-mcap
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -17,7 +17,18 @@ install: $(STAMP)
 run: $(STAMP)
 	$(BIN)/uvs run $(SPEC)
 
+# The TypeScript reference reader for the log test; skipped (with a reason) where node is absent.
+NODE_STAMP := .node/.installed
+$(NODE_STAMP):
+	@if command -v npm >/dev/null 2>&1; then \
+	  npm install --silent --no-audit --no-fund --prefix .node @mcap/core@2 @mcap/support@1 \
+	    && touch $(NODE_STAMP) || echo "note: npm install of @mcap/core failed; its test will skip"; \
+	else echo "note: no npm here; the @mcap/core log test will skip"; fi
+
+node-mcap: $(NODE_STAMP)
+
 test: $(STAMP)
+	-@$(MAKE) --no-print-directory node-mcap
 	MPLBACKEND=Agg $(BIN)/python -m pytest
 
 lint: $(STAMP)

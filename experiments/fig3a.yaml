@@ -25,6 +25,6 @@ servo:
   perturbation: {translation: 0.1, rotation: 0.5}
   step_limit: {translation: 1.0, rotation: 10.0}
   tolerance: 1.0e-3
-  max_moves: 1000
+  max_moves: 3000
 log:
   dir: logs

@@ -2,6 +2,7 @@ import textwrap
 
 import pytest
 from click.testing import CliRunner
+from pydantic import ValidationError
 
 from uvs.cli import main
 from uvs.errors import SpecError
@@ -23,7 +24,7 @@ def test_valid_spec_loads(experiments):
     assert "landmarks" in text
     spec = parse_spec(VALID)
     assert spec.servo.method == "calibration" and spec.seed == 0
-    with pytest.raises(Exception):  # frozen
+    with pytest.raises(ValidationError):  # frozen
         spec.seed = 3  # type: ignore[misc]
 
 

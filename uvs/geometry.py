@@ -33,7 +33,7 @@ def look_at(position, target, up=(0.0, -1.0, 0.0)) -> np.ndarray:
     z /= np.linalg.norm(z)
     up = np.asarray(up, float)
     down = -(up - np.dot(up, z) * z)
-    if np.linalg.norm(down) < 1e-9 * max(1.0, np.linalg.norm(up)):
+    if np.linalg.norm(down) < 1e-9 * max(1.0, float(np.linalg.norm(up))):
         raise ValueError("up is parallel to the view direction")
     y = down / np.linalg.norm(down)
     x = np.cross(y, z)

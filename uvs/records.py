@@ -21,6 +21,7 @@ class Measurement:
     fixation_target: np.ndarray = field(default_factory=lambda: np.zeros(2))
     ok: bool = True
     reason: str = ""
+    points: tuple[np.ndarray, ...] = ()  # (N_i, 2) measured image points per landmark, px
 
     def __bool__(self) -> bool:
         return self.ok
@@ -68,6 +69,7 @@ class Move:
     target2world: np.ndarray | None = None
     joints: np.ndarray | None = None
     image: np.ndarray | None = None
+    points: tuple[np.ndarray, ...] = ()  # measured image points per landmark (features: points)
 
     @property
     def omega_norm(self) -> float:

@@ -79,8 +79,9 @@ class Run:
         """A record of the start pose (move 0) with its image, for the log."""
         meas = self.scene.measure(self.robot.cam2world)
         omega = meas.omega if meas else np.zeros(0)
-        return self._with_truth(Move(0, "start", np.zeros(self.robot.actuators.count), omega,
+        move = self._with_truth(Move(0, "start", np.zeros(self.robot.actuators.count), omega,
                                      self.controller.step_limit.copy()))
+        return dataclasses.replace(move, points=meas.points)
 
     def moves(self) -> Iterator[Move]:
         last = self.robot.cam2world[:3, 3].copy()
@@ -100,7 +101,7 @@ class Run:
         image = self.scene.render(self.robot.cam2world) if self.render else None
         return dataclasses.replace(move, cam2world=self.robot.cam2world.copy(),
                                    target2world=self.target2world, joints=self.robot.joints,
-                                   image=image)
+                                   image=image, points=self.controller.last.points)
 
     def _evaluate(self, outcome: Outcome | None) -> RunResult:
         assert outcome is not None

@@ -28,9 +28,10 @@ class Scene:
         self.pixel_noise = pixel_noise
         self.bounded = bounded
         self.rng = np.random.default_rng(rng)
-        self.target_points = self.image_points(target2world, noise=False)
-        if self.target_points is None:
+        target_points = self.image_points(target2world, noise=False)
+        if target_points is None:
             raise ValueError("a landmark is not visible from the target pose")
+        self.target_points: list[np.ndarray] = target_points
         self.fixation_target = np.mean([p.mean(axis=0) for p in self.target_points], axis=0)
 
     def image_points(self, cam2world: np.ndarray, noise: bool = True) -> list[np.ndarray] | None:
@@ -60,7 +61,8 @@ class Scene:
         omega = np.concatenate([invariants(affine_from_points(t, p), w)
                                 for t, p in zip(self.target_points, pts, strict=True)])
         point = np.mean([p.mean(axis=0) for p in pts], axis=0)
-        return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target)
+        return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,
+                           points=tuple(pts))
 
     def render(self, cam2world: np.ndarray) -> np.ndarray:
         return render(self.landmarks, cam2world, self.intrinsics)

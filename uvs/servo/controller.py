@@ -249,6 +249,7 @@ class Controller:
                         self.fixation_jacobian)) < 1e-12:
                     yield from self._measure_fixation_jacobian()
                     err = self.fixation_error()
+                assert self.fixation_jacobian is not None
                 step = -np.linalg.solve(self.fixation_jacobian, err)
             step = self.limit(step, fa)
             before = err

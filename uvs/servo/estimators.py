@@ -91,7 +91,9 @@ def perturbation(c: Controller) -> Iterator[Move]:
         c.end_cycle()
 
 
-INITIAL_SWEEP = 0.25  # first sweep at a quarter of the perturbation size: measured path ratio 1.26 -> 1.19
+# The first sweep at a quarter of the perturbation size: measured median path ratio 1.26 ->
+# 1.19 on fig3a (benchmarks/servo_methods.py); the estimate it gives is no worse.
+INITIAL_SWEEP = 0.25
 
 
 def broyden(c: Controller) -> Iterator[Move]:
@@ -130,9 +132,11 @@ def broyden(c: Controller) -> Iterator[Move]:
             sign = -sign
         before = c.last.omega
         rows = c.rows
-        predicted = float(np.linalg.norm(before[rows]) - np.linalg.norm((before + jac @ step)[rows]))
+        predicted = float(np.linalg.norm(before[rows])
+                          - np.linalg.norm((before + jac @ step)[rows]))
 
-        def update(meas: Measurement, step=step, before=before) -> int | None:
+        def update(meas: Measurement, step=step, before=before, jac=jac,
+                   rows=rows) -> int | None:
             nonlocal rejected
             change = meas.omega - before
             unit = step / scale

@@ -1,0 +1,68 @@
+"""Cost of one move split into render, features + controller, and logging; prints medians.
+
+    python benchmarks/move_cost.py [--spec experiments/fig3a.yaml] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from uvs.bench import with_method
+from uvs.features import labels
+from uvs.log import RunLog
+from uvs.run import Run
+from uvs.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def once(spec, text, method: str) -> dict[str, float]:
+    spec = with_method(spec, method)
+    run = Run(spec, render=False)
+    t_render = t_log = 0.0
+    moves = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        log = RunLog(Path(tmp) / "x.mcap", text, {}, method, run.robot.actuators.names,
+                     labels(len(spec.landmarks)))
+        start = time.perf_counter()
+        for move in run.moves():
+            t0 = time.perf_counter()
+            image = run.scene.render(move.cam2world)
+            t1 = time.perf_counter()
+            log.write(move.__class__(**{**move.__dict__, "image": image}))
+            t2 = time.perf_counter()
+            t_render += t1 - t0
+            t_log += t2 - t1
+            moves += 1
+        total = time.perf_counter() - start
+        t0 = time.perf_counter()
+        log.close({"status": "done"}, moves)
+        t_log += time.perf_counter() - t0
+        size = (Path(tmp) / "x.mcap").stat().st_size
+    rest = total - t_render - t_log
+    return {"moves": moves, "render_ms": 1e3 * t_render / moves, "log_ms": 1e3 * t_log / moves,
+            "servo_ms": 1e3 * rest / moves, "moves_per_s": moves / (total + 1e-12),
+            "bytes_per_move": size / moves}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--spec", default=str(ROOT / "experiments/fig3a.yaml"))
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    spec, text = load_spec(args.spec)
+    print(f"{'method':13} {'moves':>6} {'render ms':>9} {'features+servo ms':>17} "
+          f"{'log ms':>7} {'moves/s':>8} {'kB/move':>8}   (medians of {args.repeats} runs)")
+    for method in ("calibration", "perturbation", "broyden"):
+        rows = [once(spec, text, method) for _ in range(args.repeats)]
+        med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+        print(f"{method:13} {med['moves']:6.0f} {med['render_ms']:9.3f} {med['servo_ms']:17.3f} "
+              f"{med['log_ms']:7.3f} {med['moves_per_s']:8.0f} {med['bytes_per_move'] / 1e3:8.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,211 @@
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from mcap.reader import make_reader
+from scipy.spatial.transform import Rotation
+
+from uvs.cli import main
+from uvs.log import quaternion, read_log, repair
+from uvs.run import Run
+from uvs.session import logged_run
+from uvs.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+PER_MOVE = ("/camera/image", "/camera/pose", "/camera/target_pose", "/tf", "/servo/omega",
+            "/servo/jacobian", "/servo/command")
+
+
+@pytest.fixture(scope="module")
+def default_log(tmp_path_factory):
+    spec, text = load_spec(ROOT / "experiments/default.yaml")
+    path = tmp_path_factory.mktemp("log") / "run.mcap"
+    records = []
+    result = logged_run(spec, text, path, on_move=records.append)
+    return path, spec, text, result, records
+
+
+def test_counts_and_round_trip(default_log):
+    path, spec, text, result, records = default_log
+    data = read_log(path)
+    assert not data.truncated
+    n = result.outcome.moves + 1  # move 0 is the start
+    for topic in PER_MOVE:
+        assert data.counts[topic] == n, topic
+    for topic in ("/landmarks", "/camera/target_image", "/camera/target_points"):
+        assert data.counts[topic] == 1
+    assert data.counts["/log"] == 1
+    assert data.spec_text == text  # the attachment is the spec verbatim
+    assert data.run["spec_name"] == spec.name and data.result["status"] == "converged"
+    assert int(data.result["moves"]) == result.outcome.moves
+    written = records[len(records) // 2]
+    back = next(m for m in data.moves if m.move == written.move)
+    np.testing.assert_allclose(back.omega, written.omega)
+    np.testing.assert_allclose(back.command, written.command)
+    np.testing.assert_allclose(back.step_limit, written.step_limit)
+    np.testing.assert_allclose(back.cam2world, written.cam2world, atol=1e-12)
+    np.testing.assert_allclose(back.jacobian, written.jacobian)
+    assert back.kind == written.kind and back.axis == written.axis
+    assert back.jacobian_axes == written.jacobian_axes
+    np.testing.assert_array_equal(back.image, written.image)
+    assert len(back.points) == 1 and back.points[0].shape == (5, 2)
+
+
+def test_schemas_are_foxglove_names(default_log):
+    path = default_log[0]
+    with open(path, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    names = {s.name for s in summary.schemas.values()}
+    assert {"foxglove.RawImage", "foxglove.PoseInFrame", "foxglove.FrameTransform",
+            "foxglove.SceneUpdate", "foxglove.Log"} <= names
+    enc = {c.topic: c.message_encoding for c in summary.channels.values()}
+    assert enc["/camera/image"] == "protobuf" and enc["/servo/omega"] == "json"
+
+
+def test_same_spec_same_payloads(tmp_path):
+    spec, text = load_spec(ROOT / "experiments/default.yaml")
+    payloads = []
+    for name in ("a", "b"):
+        logged_run(spec, text, tmp_path / f"{name}.mcap")
+        with open(tmp_path / f"{name}.mcap", "rb") as fh:
+            payloads.append([(c.topic, m.log_time, m.data)
+                             for _s, c, m in make_reader(fh).iter_messages()])
+    assert payloads[0] == payloads[1]
+
+
+def test_quaternion_matches_scipy():
+    rots = Rotation.random(200, random_state=1)
+    for r in rots:
+        q = quaternion(r.as_matrix())
+        ref = r.as_quat()
+        assert min(np.abs(q - ref).max(), np.abs(q + ref).max()) < 1e-12
+
+
+KILL_SCRIPT = """
+import os, signal, sys
+from pathlib import Path
+from uvs.session import logged_run
+from uvs.spec import load_spec
+spec, text = load_spec(sys.argv[1])
+def hook(move):
+    if move.move == int(sys.argv[3]):
+        os.kill(os.getpid(), signal.SIGKILL)
+logged_run(spec, text, Path(sys.argv[2]), on_move=hook)
+"""
+
+
+def test_sigkill_leaves_a_recoverable_log(tmp_path):
+    path, kill_at = tmp_path / "killed.mcap", 47
+    proc = subprocess.run([sys.executable, "-c", KILL_SCRIPT,
+                           str(ROOT / "experiments/fig3a-perturbation.yaml"),
+                           str(path), str(kill_at)], capture_output=True)
+    assert proc.returncode == -signal.SIGKILL
+    data = read_log(path)
+    assert data.truncated
+    assert len(data.moves) >= kill_at - 10
+    assert data.spec_text.startswith("#")
+    out = CliRunner().invoke(main, ["replay", str(path), "--out", str(tmp_path / "f"),
+                                    "--repair", str(tmp_path / "fixed.mcap")])
+    assert out.exit_code == 0, out.output
+    assert "truncated" in out.output
+    with open(tmp_path / "fixed.mcap", "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        assert summary is not None and summary.chunk_indexes
+        count = sum(1 for _ in reader.iter_messages())
+    assert count == repair(path, tmp_path / "again.mcap")
+    assert not read_log(tmp_path / "fixed.mcap").truncated
+
+
+def test_ctrl_c_finishes_the_file(tmp_path):
+    path = tmp_path / "int.mcap"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "uvs", "run",
+                             str(ROOT / "experiments/fig3a-perturbation.yaml"), "--log",
+                             str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    deadline = time.time() + 30
+    while time.time() < deadline and (not path.exists() or path.stat().st_size < 200_000):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()
+    assert b"status: interrupted" in out
+    data = read_log(path)
+    assert not data.truncated and data.result["status"] == "interrupted"
+    assert len(data.moves) > 5
+
+
+def test_sigterm_finishes_the_file(tmp_path):
+    path = tmp_path / "term.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "uvs", "run",
+                             str(ROOT / "experiments/fig3a-perturbation.yaml"), "--log",
+                             str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 30
+    while time.time() < deadline and (not path.exists() or path.stat().st_size < 200_000):
+        time.sleep(0.05)
+    proc.terminate()
+    proc.communicate(timeout=60)
+    assert read_log(path).result["status"] == "interrupted"
+
+
+def test_replay_writes_figures(default_log, tmp_path):
+    path = default_log[0]
+    out = CliRunner().invoke(main, ["replay", str(path), "--out", str(tmp_path), "--verify"])
+    assert out.exit_code == 0, out.output
+    assert "largest |omega| difference 0" in out.output
+    import matplotlib.image as mpimg
+
+    for name in ("trajectory", "omega", "contours", "step_limits"):
+        img = mpimg.imread(tmp_path / f"{name}.png")
+        assert img.shape[:2] == (600, 800)
+        assert img[..., :3].std() > 0.01  # not a blank canvas
+    out = CliRunner().invoke(main, ["replay", str(path), "--out", str(tmp_path / "s"),
+                                    "--format", "svg"])
+    assert out.exit_code == 0 and (tmp_path / "s" / "omega.svg").stat().st_size > 1000
+
+
+def test_replay_rejects_non_mcap(tmp_path):
+    bad = tmp_path / "x.mcap"
+    bad.write_text("hello")
+    out = CliRunner().invoke(main, ["replay", str(bad)])
+    assert out.exit_code == 2 and "not an MCAP file" in out.output
+    assert "Traceback" not in out.output
+
+
+def test_run_prints_log_path(tmp_path):
+    spec = ROOT / "experiments/default.yaml"
+    out = CliRunner().invoke(main, ["run", str(spec), "--log", str(tmp_path / "r.mcap")])
+    assert out.exit_code == 0 and f"log: {tmp_path / 'r.mcap'}" in out.output
+
+
+def test_run_without_log_argument_uses_log_dir(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    text = (ROOT / "experiments/default.yaml").read_text().replace("dir: logs", "dir: out")
+    (tmp_path / "s.yaml").write_text(text)
+    out = CliRunner().invoke(main, ["run", "s.yaml"])
+    assert out.exit_code == 0, out.output
+    logs = list((tmp_path / "out").glob("default-*.mcap"))
+    assert len(logs) == 1 and Run is not None
+
+
+def test_typescript_reference_reader_agrees(default_log):
+    import json
+    import shutil
+
+    node = shutil.which("node")
+    script = ROOT / "tools/mcap_validate.js"
+    if node is None:
+        pytest.skip("node is not on this machine")
+    if not (ROOT / ".node/node_modules/@mcap/core").exists():
+        pytest.skip("@mcap/core is not installed: run `make node-mcap`")
+    path = default_log[0]
+    out = subprocess.run([node, str(script), str(path)], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == read_log(path).counts

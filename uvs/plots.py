@@ -1,0 +1,129 @@
+"""Figures from a run log (the only matplotlib import; imported lazily by the CLI)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from uvs.log import LogData  # noqa: E402
+
+FIGSIZE = (8.0, 6.0)
+DPI = 100  # every figure is 800 x 600 px as PNG
+
+
+def _save(fig, out: Path, name: str, fmt: str) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name}.{fmt}"
+    fig.savefig(path, dpi=DPI, format=fmt)
+    plt.close(fig)
+    return path
+
+
+def trajectory(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """Camera trajectory in 3-D: optical centre '*', a line along the view direction per move."""
+    fig = plt.figure(figsize=FIGSIZE)
+    ax = fig.add_subplot(projection="3d")
+    poses = [m.cam2world for m in data.moves if m.cam2world is not None]
+    if poses:
+        centres = np.array([p[:3, 3] for p in poses])
+        scale = 0.08 * max(float(np.ptp(centres, axis=0).max()), 1e-9)
+        for lm in data.landmarks:
+            loop = np.vstack([lm, lm[:1]])
+            ax.plot(loop[:, 0], loop[:, 1], loop[:, 2], color="tab:blue")
+        ax.plot(centres[:, 0], centres[:, 1], centres[:, 2], color="0.6", lw=0.8)
+        ax.scatter(centres[:, 0], centres[:, 1], centres[:, 2], marker="*", s=12, color="k")
+        for p in poses:
+            end = p[:3, 3] + scale * p[:3, 2]
+            ax.plot(*np.column_stack([p[:3, 3], end]), color="tab:red", lw=0.6)
+        ax.scatter(*centres[0], marker="s", s=50, color="tab:green", label="start")
+        target = next((m.target2world for m in data.moves if m.target2world is not None), None)
+        if target is not None:
+            ax.scatter(*target[:3, 3], marker="o", s=60, facecolors="none", edgecolors="k",
+                       label="target")
+        ax.legend(loc="upper left")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    ax.set_aspect("equal")
+    ax.set_title("camera trajectory")
+    return _save(fig, out, "trajectory", fmt)
+
+
+def omega(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """The appearance parameters against moves (the paper's Figure 4f)."""
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    moves = np.array([m.move for m in data.moves])
+    values = np.array([m.omega for m in data.moves if m.omega.size]) if data.moves else None
+    if values is not None and values.size:
+        for i, label in enumerate(data.labels[: values.shape[1]]):
+            ax.plot(moves[: len(values)], values[:, i], label=label, lw=1)
+        ax.legend(ncol=3, fontsize=7)
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("move")
+    ax.set_ylabel("appearance parameter")
+    ax.set_title("omega against moves")
+    return _save(fig, out, "omega", fmt)
+
+
+def _contours(image: np.ndarray) -> list[np.ndarray]:
+    mask = (image >= 128).astype(np.uint8)
+    found, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    return [c[:, 0, :] for c in found if len(c) >= 3]
+
+
+def contours(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """Landmark contours at target, start and final pose, from the recorded images (Fig. 4d)."""
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    images = [m for m in data.moves if m.image is not None]
+    views = [("target", data.target_image, "k")]
+    if images:
+        views += [("start", images[0].image, "tab:green"), ("final", images[-1].image, "tab:red")]
+    shape = None
+    for name, image, colour in views:
+        if image is None:
+            continue
+        shape = image.shape
+        for i, c in enumerate(_contours(image)):
+            loop = np.vstack([c, c[:1]])
+            ax.plot(loop[:, 0], loop[:, 1], color=colour, lw=1.2, label=name if i == 0 else None)
+    if shape is not None:
+        ax.set_xlim(0, shape[1])
+        ax.set_ylim(shape[0], 0)
+    ax.set_aspect("equal")
+    ax.legend()
+    ax.set_title("landmark contours")
+    return _save(fig, out, "contours", fmt)
+
+
+def step_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """Step limits per axis and the deliberate (calibration / perturbation) moves over time."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=FIGSIZE, sharex=True)
+    moves = np.array([m.move for m in data.moves])
+    if len(moves):
+        limits = np.array([m.step_limit for m in data.moves])
+        for i, name in enumerate(data.actuator_names[: limits.shape[1]]):
+            top.plot(moves, limits[:, i], label=name, lw=1)
+        top.legend(ncol=3, fontsize=7)
+        for kind, marker in (("calibration", "o"), ("perturbation", "x"), ("fixation", "^"),
+                             ("step", ".")):
+            sel = [m for m in data.moves if m.kind == kind]
+            if sel:
+                bottom.scatter([m.move for m in sel],
+                               [float(np.abs(m.command).max()) for m in sel],
+                               marker=marker, s=10, label=kind)
+        bottom.legend(fontsize=7)
+    top.set_ylabel("step limit")
+    bottom.set_ylabel("largest |command|")
+    bottom.set_xlabel("move")
+    top.set_title("step limits and deliberate moves")
+    return _save(fig, out, "step_limits", fmt)
+
+
+def replay_figures(data: LogData, out: Path, fmt: str = "png") -> list[Path]:
+    return [f(data, out, fmt) for f in (trajectory, omega, contours, step_limits)]

@@ -1,0 +1,60 @@
+"""A logged run: the simulator, the controller and the MCAP log wired together."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from uvs import __version__
+from uvs.features import labels
+from uvs.log import RunLog, utc_stamp
+from uvs.records import Move
+from uvs.run import Run, RunResult
+from uvs.spec import Spec
+
+
+def default_log_path(spec: Spec) -> Path:
+    return Path(spec.log.dir) / f"{spec.name}-{utc_stamp()}.mcap"
+
+
+def result_metadata(result: RunResult) -> dict[str, str]:
+    o = result.outcome
+    return {"status": o.status, "reason": o.reason, "moves": str(o.moves),
+            "omega_norm": f"{o.omega_norm:.6g}", "position_error": f"{result.position_error:.6g}",
+            "orientation_error_deg": f"{result.orientation_error:.6g}",
+            "start_distance": f"{result.start_distance:.6g}",
+            "path_length": f"{result.path_length:.6g}"}
+
+
+def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
+               on_move: Callable[[Move], None] | None = None) -> RunResult:
+    """Run ``spec`` writing every move to ``path``.
+
+    Ctrl-C (KeyboardInterrupt, which the CLI also raises on SIGTERM) ends the run with status
+    ``interrupted`` and a finished, readable file.
+    """
+    run = Run(spec, render=True)
+    meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
+            "method": spec.servo.method, "robot": spec.robot.model,
+            "command_line": command_line,
+            "wall_clock_start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    log = RunLog(path, spec_text, meta, spec.servo.method, run.robot.actuators.names,
+                 labels(len(spec.landmarks)))
+    result: RunResult | None = None
+    try:
+        log.write_scene([lm.world_vertices() for lm in run.scene.landmarks],
+                        run.scene.render(run.target2world), run.scene.target_points)
+        log.write(run.first())
+        for move in run.moves():
+            log.write(move)
+            if on_move is not None:
+                on_move(move)
+        result = run.result
+    except KeyboardInterrupt:
+        result = run.interrupt()
+    finally:
+        if result is None:  # an unexpected error: still finish the file
+            result = run.interrupt("stopped by an error")
+        log.close(result_metadata(result), result.outcome.moves)
+    return result
