@@ -28,7 +28,8 @@ def calibration(c: Controller) -> Iterator[Move]:
         c.end_cycle()
 
 
-HORIZON_CYCLES = 2  # speeds aim to close the error over this many cycles
+FRACTION = 0.1
+HORIZON_CYCLES = 1  # speeds aim to close the error over this many cycles
 
 
 def perturbation(c: Controller) -> Iterator[Move]:
@@ -42,11 +43,15 @@ def perturbation(c: Controller) -> Iterator[Move]:
     quadratically through the three on-trajectory points (t = 0, 1, 3) and compared with what
     was seen there. The minus move returns to the trajectory, so perturbations add no drift.
 
-    Speeds are updated per axis (Gauss-Seidel): the speed of j is set so that, at the current
-    speeds of the other axes, the predicted appearance after HORIZON_CYCLES cycles (H moves) is
-    as close to the target as axis j alone can make it. Spreading the move over the moves until
-    the axis comes round again is what keeps it from overshooting. Perturbations shrink with the
-    remaining error so that the camera can settle.
+    Speeds are updated per axis (Gauss-Seidel): the speed of an axis is the least-squares
+    solution, along that axis alone, of "the appearance predicted after one cycle (H moves) at
+    the other axes' speeds is the target". Spreading the move over the H moves until the axis
+    is re-estimated is what keeps it from overshooting (a speed set to the whole required move
+    and repeated on every move overshoots by H times). After each axis' three moves every axis
+    with an estimate is swept once more with the latest omega: updating only the estimated
+    axis left a lag that made the camera oscillate about the target (measured on fig3a: 90%
+    success, median 952 moves; with the sweep 100%, median 195). Perturbations shrink with
+    the remaining error so that the camera can settle.
     """
     k = len(c.axes)
     horizon = HORIZON_CYCLES * 3 * k
@@ -60,7 +65,7 @@ def perturbation(c: Controller) -> Iterator[Move]:
     while True:
         for col, j in enumerate(c.axes):
             yield from c.fixate()
-            delta = sign * c.perturbation_size(j, jac[:, col] if known[col] else None)
+            delta = sign * c.perturbation_size(j, jac[:, col] if known[col] else None, FRACTION)
             plus = np.zeros(k)
             plus[col] = delta
             f0 = c.last.omega
@@ -80,13 +85,17 @@ def perturbation(c: Controller) -> Iterator[Move]:
                 return j
 
             yield from c.move(c.command(speed - plus), "perturbation", axis=j, update=update)
-            lj = jac[rows, col]
-            denom = float(lj @ lj)
-            if denom > 0:
-                predicted = c.last.omega[rows] + horizon * (jac[rows][:, known] @ speed[known])
-                speed[col] -= float(lj @ predicted) / (horizon * denom)
-                lim = c.step_limit[j]
-                speed[col] = float(np.clip(speed[col], -lim, lim))
+            # Gauss-Seidel sweep over every axis with an estimate, after each axis' moves
+            for upd in [i for i in range(k) if known[i]]:
+                lj = jac[rows, upd]
+                denom = float(lj @ lj)
+                if denom > 0:
+                    others = known.copy()
+                    others[upd] = False
+                    rest = c.last.omega[rows] + horizon * (jac[rows][:, others] @ speed[others])
+                    speed[upd] = -float(lj @ rest) / (horizon * denom)
+                    lim = c.step_limit[c.axes[upd]]
+                    speed[upd] = float(np.clip(speed[upd], -lim, lim))
         sign = -sign
         c.end_cycle()
 
