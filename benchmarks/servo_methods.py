@@ -30,13 +30,15 @@ def main() -> None:
     ap.add_argument("--methods", default="calibration,perturbation,broyden")
     ap.add_argument("--noise", default="0")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--aim", type=float, default=0.5,
+                    help="the start camera looks at the landmarks +- this much per axis")
     args = ap.parse_args()
     print(f"{'spec':8} {'method':13} {'noise':>5} {'success':>8} {'med moves':>9} "
           f"{'p90':>6} {'path':>6} {'pos err':>9} {'ori err':>8} {'time s':>7}")
     with ProcessPoolExecutor(args.jobs) as pool:
         for spec_path in args.spec:
             spec, _ = load_spec(spec_path)
-            starts = random_starts(spec, args.starts, rng=spec.seed)
+            starts = random_starts(spec, args.starts, aim=args.aim, rng=spec.seed)
             for noise in [float(n) for n in args.noise.split(",")]:
                 tol = 0.01 if noise == 0 else 0.02
                 for method in args.methods.split(","):

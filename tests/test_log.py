@@ -123,11 +123,19 @@ def test_sigkill_leaves_a_recoverable_log(tmp_path):
     assert not read_log(tmp_path / "fixed.mcap").truncated
 
 
+def long_spec(tmp_path) -> str:
+    """A run that would go on for 100,000 moves: it never reaches its tolerance."""
+    text = (ROOT / "experiments/default.yaml").read_text()
+    text = text.replace("tolerance: 1.0e-3", "tolerance: 1.0e-14\n  divergence: {cycles: 100000}")
+    text = text.replace("max_moves: 1000", "max_moves: 100000")
+    (tmp_path / "long.yaml").write_text(text)
+    return str(tmp_path / "long.yaml")
+
+
 def test_ctrl_c_finishes_the_file(tmp_path):
     path = tmp_path / "int.mcap"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "uvs", "run",
-                             str(ROOT / "experiments/fig3a-perturbation.yaml"), "--log",
+    proc = subprocess.Popen([sys.executable, "-m", "uvs", "run", long_spec(tmp_path), "--log",
                              str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     deadline = time.time() + 30
     while time.time() < deadline and (not path.exists() or path.stat().st_size < 200_000):
@@ -143,8 +151,7 @@ def test_ctrl_c_finishes_the_file(tmp_path):
 
 def test_sigterm_finishes_the_file(tmp_path):
     path = tmp_path / "term.mcap"
-    proc = subprocess.Popen([sys.executable, "-m", "uvs", "run",
-                             str(ROOT / "experiments/fig3a-perturbation.yaml"), "--log",
+    proc = subprocess.Popen([sys.executable, "-m", "uvs", "run", long_spec(tmp_path), "--log",
                              str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 30
     while time.time() < deadline and (not path.exists() or path.stat().st_size < 200_000):
