@@ -47,8 +47,8 @@ def test_renderer_draws_known_polygon():
     assert img[240, 320] == 255 and img[165, 245] == 255 and img[315, 395] == 255
     assert img[150, 320] == 0 and img[240, 410] == 0 and img[330, 320] == 0
     area = img.astype(float).sum() / 255
-    # coverage from 4 x 4 samples: the area is right to within 1/8 px along the perimeter
-    assert abs(area - 160 * 160) < 0.13 * 4 * 160
+    # exact coverage: the area is right but for the rounding of grey levels to mono8
+    assert abs(area - 160 * 160) < 2.0  # 640 edge pixels at 128/255, not 0.5
     assert img[240, 240] == 128  # the edge x = 240 halves pixel column 240
 
 
@@ -63,3 +63,20 @@ def test_renderer_clips_landmark_behind_camera():
     assert img[290:].sum() > 0 and img[-1, 320] == 255
     behind = Landmark(lm.vertices, transform(np.eye(3), [0, 0, -5]))
     assert render([behind], np.eye(4), INTR).sum() == 0
+
+
+def test_coverage_is_exact_for_any_polygon():
+    from uvs.landmarks import polygon_area
+    from uvs.render import coverage
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        angles = np.sort(rng.uniform(0, 2 * np.pi, 7))
+        radii = rng.uniform(20, 60, 7)
+        uv = np.column_stack([np.cos(angles), np.sin(angles)]) * radii[:, None]
+        uv += rng.uniform([100, 100], [500, 380])
+        cov, _, _ = coverage(uv, 480, 640)
+        assert abs(cov.sum() - abs(polygon_area(uv))) < 1e-9 * abs(polygon_area(uv))
+    # a polygon half outside the image: coverage of the visible part only
+    cov, r0, c0 = coverage(np.array([[-50.0, 10], [50, 10], [50, 30], [-50, 30]]), 480, 640)
+    assert (r0, c0) == (10, 0) and abs(cov.sum() - 50.5 * 20) < 1e-9

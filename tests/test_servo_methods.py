@@ -66,7 +66,7 @@ def test_perturbation_column_matches_finite_differences():
                       initial_motion="none", max_moves=12)
     c = Controller(lambda: Measurement(f(state["x"])),
                    lambda cmd: state.__setitem__("x", state["x"] + cmd), acts, cfg)
-    moves = list(c.run())
+    moves = list(c.run())[1:]  # without the start record
     # Second cycle, axis 0: moves[9] reference, [10] plus, [11] minus, at speed 0.05 per move.
     ref_move, plus, minus = moves[9], moves[10], moves[11]
     assert np.abs(ref_move.command).max() > 0.02  # the trajectory is moving

@@ -128,6 +128,8 @@ def replay(log: str, out_dir: str | None, fmt: str, verify: bool,
 def validate(spec: str) -> None:
     """Check SPEC and report the first problem (exit 2) or 'ok'."""
     loaded, _text = _load(spec)
+    for warning in loaded.warnings():
+        click.echo(f"warning: {spec}: {warning}", err=True)
     click.echo(f"{spec}: ok ({loaded.name}, {len(loaded.landmarks)} landmark(s), "
                f"{loaded.robot.model}, {loaded.servo.method})")
 

@@ -30,3 +30,29 @@ def polygon_area(vertices: np.ndarray) -> float:
     """Signed area of a (N, 2) polygon (shoelace)."""
     x, y = vertices[:, 0], vertices[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _pie(sweep_deg: float = 270.0, segments: int = 36) -> np.ndarray:
+    angles = np.radians(np.linspace(0.0, sweep_deg, segments + 1))
+    return np.vstack([[0.0, 0.0], np.column_stack([np.cos(angles), np.sin(angles)])])
+
+
+# Shapes with no affine symmetry, so that their contour moments fix the affine map.
+PRESETS: dict[str, np.ndarray] = {
+    "l_shape": np.array([[0, 0], [3, 0], [3, 1], [1, 1], [1, 2.5], [0, 2.5]], float),
+    "pie270": _pie(),
+    "irregular": np.array([[0, 0], [5.5, -0.8], [7, 2.5], [4, 3], [4.5, 5.5], [1, 6],
+                           [-1, 3]], float),
+}
+
+
+def preset_vertices(name: str, size: float) -> np.ndarray:
+    """(N, 2) vertices of a preset, centred on its area centroid, largest dimension ``size``."""
+    v = PRESETS[name]
+    x, y = v[:, 0], v[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = cross.sum() / 2.0
+    cx = ((x + np.roll(x, -1)) * cross).sum() / (6.0 * area)
+    cy = ((y + np.roll(y, -1)) * cross).sum() / (6.0 * area)
+    v = v - [cx, cy]
+    return v * (size / float(np.ptp(v, axis=0).max()))

@@ -62,7 +62,8 @@ class Run:
         noise = spec.camera.pixel_noise if pixel_noise is None else pixel_noise
         self.scene = Scene(spec.landmark_objects(), spec.intrinsics(), self.target2world,
                            pixel_noise=noise, bounded=spec.camera.field_of_view == "bounded",
-                           rng=spec.seed)
+                           rng=spec.seed, features=spec.features, blur=spec.camera.blur,
+                           grey_noise=spec.camera.grey_noise)
         self.robot = FreeFlyer(self.start2world)
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
@@ -74,14 +75,6 @@ class Run:
             calibrated_camera=calibrated)
         self.path_length = 0.0
         self.result: RunResult | None = None
-
-    def first(self) -> Move:
-        """A record of the start pose (move 0) with its image, for the log."""
-        meas = self.scene.measure(self.robot.cam2world)
-        omega = meas.omega if meas else np.zeros(0)
-        move = self._with_truth(Move(0, "start", np.zeros(self.robot.actuators.count), omega,
-                                     self.controller.step_limit.copy()))
-        return dataclasses.replace(move, points=meas.points)
 
     def moves(self) -> Iterator[Move]:
         last = self.robot.cam2world[:3, 3].copy()
@@ -98,7 +91,10 @@ class Run:
         return self.result
 
     def _with_truth(self, move: Move) -> Move:
-        image = self.scene.render(self.robot.cam2world) if self.render else None
+        image = None
+        if self.render:
+            image = self.scene.last_image if self.scene.contours is not None \
+                else self.scene.render(self.robot.cam2world)
         return dataclasses.replace(move, cam2world=self.robot.cam2world.copy(),
                                    target2world=self.target2world, joints=self.robot.joints,
                                    image=image, points=self.controller.last.points)

@@ -45,7 +45,6 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
     try:
         log.write_scene([lm.world_vertices() for lm in run.scene.landmarks],
                         run.scene.render(run.target2world), run.scene.target_points)
-        log.write(run.first())
         for move in run.moves():
             log.write(move)
             if on_move is not None:

@@ -11,10 +11,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from uvs.camera import Intrinsics, depths, project
+from uvs.contours import ContourFeatures
 from uvs.features import affine_from_points, invariants
 from uvs.landmarks import Landmark
 from uvs.records import Measurement
-from uvs.render import render
+from uvs.render import degrade, render
 
 
 class Scene:
@@ -22,18 +23,41 @@ class Scene:
 
     def __init__(self, landmarks: Sequence[Landmark], intrinsics: Intrinsics,
                  target2world: np.ndarray, pixel_noise: float = 0.0,
-                 bounded: bool = False, rng: np.random.Generator | int | None = None):
+                 bounded: bool = False, rng: np.random.Generator | int | None = None,
+                 features: str = "points", blur: float = 0.0, grey_noise: float = 0.0):
         self.landmarks = list(landmarks)
         self.intrinsics = intrinsics
         self.pixel_noise = pixel_noise
         self.bounded = bounded
         self.rng = np.random.default_rng(rng)
+        self.features, self.blur, self.grey_noise = features, blur, grey_noise
+        self.last_image: np.ndarray | None = None
         target_points = self.image_points(target2world, noise=False)
         if target_points is None:
             raise ValueError("a landmark is not visible from the target pose")
         self.target_points: list[np.ndarray] = target_points
         self.fixation_target = np.mean([p.mean(axis=0) for p in self.target_points], axis=0)
+        self.contours: ContourFeatures | None = None
+        w, h = intrinsics.width, intrinsics.height
+        # Unbounded field of view for contours: a canvas padded by half the image on each side
+        self.pad = 0 if bounded or features != "contours" else w // 2
+        self.canvas = Intrinsics(w + 2 * self.pad, h + 2 * self.pad, intrinsics.focal_length,
+                                 intrinsics.projection)
+        if features == "contours":
+            self.target_image = self.camera_image(target2world)
+            inset = (self.pad, self.pad, self.pad + w, self.pad + h)
+            self.contours = ContourFeatures(self.target_image, len(self.landmarks), w, inset,
+                                            bounded=True)
 
+    def camera_image(self, cam2world: np.ndarray) -> np.ndarray:
+        """What the camera records (on the padded canvas): vertex jitter, blur, grey noise."""
+        img = render(self.landmarks, cam2world, self.canvas, self.pixel_noise, self.rng)
+        return degrade(img, self.blur, self.grey_noise, self.rng)
+
+    def frame(self, canvas_image: np.ndarray) -> np.ndarray:
+        """The camera's own frame cut from the padded canvas."""
+        p, w, h = self.pad, self.intrinsics.width, self.intrinsics.height
+        return canvas_image[p:p + h, p:p + w] if p else canvas_image
     def image_points(self, cam2world: np.ndarray, noise: bool = True) -> list[np.ndarray] | None:
         """(N_i, 2) pixel positions of each landmark's vertices; None if one is not visible."""
         out = []
@@ -48,7 +72,16 @@ class Scene:
         return out
 
     def measure(self, cam2world: np.ndarray) -> Measurement:
-        """Omega of every landmark, from matched vertices (``features: points``)."""
+        """Omega of every landmark, from matched vertices or from contours in the image."""
+        if self.contours is not None:
+            if np.any([np.any(depths(lm.world_vertices(), cam2world) <= 0)
+                       for lm in self.landmarks]):
+                self.last_image = self.frame(render(self.landmarks, cam2world, self.canvas))
+                return Measurement(np.zeros(0), ok=False,
+                                   reason="a landmark is behind the camera")
+            img = self.camera_image(cam2world)
+            self.last_image = self.frame(img)
+            return self.contours.measure(img)
         pts = self.image_points(cam2world)
         if pts is None:
             return Measurement(np.zeros(0), ok=False, reason="a landmark is behind the camera")
@@ -65,4 +98,5 @@ class Scene:
                            points=tuple(pts))
 
     def render(self, cam2world: np.ndarray) -> np.ndarray:
+        """The noise-free image in the camera's frame (for the log with point features)."""
         return render(self.landmarks, cam2world, self.intrinsics)

@@ -20,7 +20,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from uvs.camera import Intrinsics, depths
 from uvs.errors import SpecError
 from uvs.geometry import euler_to_matrix, look_at, transform
-from uvs.landmarks import Landmark
+from uvs.landmarks import Landmark, preset_vertices
+from uvs.moments import affine_from_moments, polygon_moments
 from uvs.servo.config import ServoConfig
 
 Vec3 = tuple[float, float, float]
@@ -37,16 +38,33 @@ class CameraSpec(Strict):
     projection: Literal["perspective", "weak_perspective"] = "perspective"
     field_of_view: Literal["unbounded", "bounded"] = "unbounded"
     pixel_noise: Annotated[float, Field(ge=0)] = 0.0
+    blur: Annotated[float, Field(ge=0)] = 0.0
+    grey_noise: Annotated[float, Field(ge=0)] = 0.0
 
 
 class LandmarkSpec(Strict):
-    vertices: list[tuple[float, float]]
+    vertices: list[tuple[float, float]] | None = None
+    preset: Literal["l_shape", "pie270", "irregular"] | None = None
+    size: Positive = 2.0
     position: Vec3 = (0.0, 0.0, 0.0)
     rotation: Vec3 = (0.0, 0.0, 0.0)
 
+    @model_validator(mode="after")
+    def _one_shape(self) -> LandmarkSpec:
+        if (self.vertices is None) == (self.preset is None):
+            raise ValueError("give exactly one of vertices or preset")
+        return self
+
+    def polygon(self) -> np.ndarray:
+        if self.preset is not None:
+            return preset_vertices(self.preset, self.size)
+        return np.asarray(self.vertices, float)
+
     @field_validator("vertices")
     @classmethod
-    def _polygon(cls, v: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    def _polygon(cls, v: list[tuple[float, float]] | None) -> list[tuple[float, float]] | None:
+        if v is None:
+            return v
         if len(v) < 3:
             raise ValueError(f"a landmark needs at least 3 vertices, got {len(v)}")
         pts = np.asarray(v, float)
@@ -119,6 +137,7 @@ class ServoSpec(Strict):
     fixation: bool = False
     fixation_mode: Literal["measured", "computed"] = "measured"
     fixation_tolerance: Positive = 0.003
+    lost_grace: Annotated[int, Field(ge=0)] = 0
     gain: Annotated[float, Field(gt=0, le=2)] = 1.0
     excitation: Annotated[float, Field(ge=0)] = 0.3
     min_perturbation: Annotated[float, Field(gt=0, le=1)] = 0.05
@@ -137,13 +156,13 @@ class Spec(Strict):
     robot: RobotSpec = RobotSpec()
     target: PoseSpec
     start: PoseSpec
-    features: Literal["points"] = "points"
+    features: Literal["points", "contours"] = "points"
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
 
     # -- builders --------------------------------------------------------------------------
     def landmark_objects(self) -> list[Landmark]:
-        return [Landmark(np.asarray(lm.vertices, float),
+        return [Landmark(lm.polygon(),
                          transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float)))
                 for lm in self.landmarks]
 
@@ -164,7 +183,20 @@ class Spec(Strict):
             initial_motion=s.initial_motion, fixation=s.fixation, fixation_mode=s.fixation_mode,
             fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
-            divergence_factor=s.divergence.factor)
+            divergence_factor=s.divergence.factor, lost_grace=s.lost_grace)
+
+    def warnings(self) -> list[str]:
+        """Problems that do not stop a run: affinely symmetric landmarks for contours."""
+        out = []
+        if self.features == "contours":
+            for i, lm in enumerate(self.landmarks):
+                m = polygon_moments(lm.polygon())
+                fit = affine_from_moments(m, m)
+                if not fit:
+                    out.append(f"landmarks[{i}]: affinely symmetric shape: its contour moments "
+                               f"cannot fix the rotation ({fit.reason.split(': ')[0]}); use an "
+                               f"asymmetric polygon or a preset (l_shape, pie270, irregular)")
+        return out
 
 
 def _key_path(loc: tuple[Any, ...]) -> str:

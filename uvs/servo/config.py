@@ -33,3 +33,4 @@ class ServoConfig:
     condition_max: float = 1e4  # broyden: recalibrate when cond(L) exceeds this
     divergence_cycles: int = 30  # cycles without a new best error before stopping as diverged
     divergence_factor: float = 20.0  # |omega| above this times the initial: diverged at once
+    lost_grace: int = 0  # moves a landmark may stay unmeasurable before the run ends lost

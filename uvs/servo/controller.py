@@ -58,10 +58,14 @@ class Controller:
         self.omega0 = 1.0
         self._best = np.inf
         self._stalled = 0
+        self._lost = 0
 
     # -- running -------------------------------------------------------------------------
     def run(self) -> Iterator[Move]:
-        """Yield every move until the run ends; then :attr:`outcome` says how."""
+        """Yield every move until the run ends; then :attr:`outcome` says how.
+
+        The first record (move 0, kind ``start``) is the initial measurement, before any motion.
+        """
         from uvs.servo.estimators import STRATEGIES
 
         try:
@@ -73,6 +77,8 @@ class Controller:
             n = first.omega.size
             self.rows = np.array([i for i in range(n)
                                   if not (self.fixation_axes and i % 6 in (4, 5))])
+            yield self._record(np.zeros(self.actuators.count), "start", None, first.omega,
+                               None, "")
             if self.norm() < self.config.tolerance:
                 raise Stop("converged", "already at the target appearance")
             yield from self.fixate()
@@ -103,7 +109,11 @@ class Controller:
         if not meas:
             nan = np.full_like(self.last.omega, np.nan)
             yield self._record(command, kind, axis, nan, None, meas.reason)
-            raise Stop("lost", f"move {self.moves}: {meas.reason}")
+            self._lost += 1
+            if self._lost > cfg.lost_grace:
+                raise Stop("lost", f"move {self.moves}: {meas.reason}")
+            return self.last  # within the grace: carry on from the last good measurement
+        self._lost = 0
         if not np.all(np.isfinite(meas.omega)):
             yield self._record(command, kind, axis, meas.omega, None, "omega not finite")
             raise Stop("diverged", f"move {self.moves}: omega is not finite")
@@ -158,15 +168,16 @@ class Controller:
         """Size of a deliberate move along ``axis`` that follows the remaining error.
 
         With a column estimate, the move whose predicted appearance change is ``fraction`` of
-        the current |omega| (never above the spec's perturbation size); without one, the spec's
-        size scaled by the remaining error.
+        the current |omega|; without one, the spec's size scaled by the remaining error; always
+        between ``min_perturbation`` times the spec's size and the spec's size.
         """
         size = self.perturbation[axis] * self.error_scale()
         if column is not None:
             gain = float(np.linalg.norm(column[self.rows]))
             if gain > 0:
                 size = min(self.perturbation[axis], fraction * self.norm() / gain)
-        return size
+        # never below min_perturbation x the spec's size: measurement noise would swamp it
+        return max(size, self.config.min_perturbation * self.perturbation[axis])
 
     def adapt(self, axis: int, column: np.ndarray) -> None:
         """Adaptive step limits: slow an axis whose motion changes the appearance a lot."""

@@ -1,0 +1,127 @@
+"""Landmark regions in images: extraction, tracking, and omega from their moments.
+
+No point correspondences and no ground truth: regions are found by thresholding, matched to the
+target view's regions by affine-invariant moment signatures on the first frame and tracked by
+centroid and area afterwards; each affine map comes from :mod:`uvs.moments`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from uvs.features import Affine, invariants
+from uvs.moments import Moments, affine_from_moments, complex_moments, image_moments, whitening
+from uvs.records import Measurement
+
+THRESHOLD = 128
+MARGIN = 3  # px around a component that still count as its (anti-aliased, blurred) edge
+MIN_AREA = 20  # px: smaller components are noise
+
+
+@dataclass(frozen=True)
+class Region:
+    moments: Moments
+    signature: np.ndarray  # (7,) |c_pq| of the whitened region: affine invariant
+    touches_border: bool
+
+
+def extract_regions(image: np.ndarray, count: int,
+                    inset: tuple[int, int, int, int] | None = None) -> list[Region]:
+    """The ``count`` largest bright regions of a mono8 image (fewer if fewer are found).
+
+    ``inset`` (x0, y0, x1, y1) is the camera's real frame inside a padded canvas: a region
+    reaching outside it touches the border.
+    """
+    h, w = image.shape
+    mask = (image >= THRESHOLD).astype(np.uint8)
+    x, y, bw, bh = cv2.boundingRect(mask)
+    if bw == 0 or bh == 0:
+        return []
+    sub = mask[y:y + bh, x:x + bw]
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(sub, connectivity=8)
+    order = [i for i in np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1
+             if stats[i, cv2.CC_STAT_AREA] >= MIN_AREA][:count]
+    frame = inset or (0, 0, w, h)
+    kernel = np.ones((2 * MARGIN + 1, 2 * MARGIN + 1), np.uint8)
+    out = []
+    for i in order:
+        cx, cy, cw, ch = stats[i, :4]
+        x0, y0 = max(x + cx - MARGIN, 0), max(y + cy - MARGIN, 0)
+        x1, y1 = min(x + cx + cw + MARGIN, w), min(y + cy + ch + MARGIN, h)
+        local = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        ly0, lx0 = y0 - y, x0 - x
+        lab = labels[max(ly0, 0):ly0 + (y1 - y0), max(lx0, 0):lx0 + (x1 - x0)]
+        local[max(-ly0, 0):max(-ly0, 0) + lab.shape[0],
+              max(-lx0, 0):max(-lx0, 0) + lab.shape[1]] = lab == i
+        near = cv2.dilate(local, kernel)
+        weights = image[y0:y1, x0:x1].astype(float) * near / 255.0
+        m = image_moments(weights, origin=(float(x0), float(y0)))
+        sig = np.abs(complex_moments(m, whitening(m)))
+        touches = (x + cx <= frame[0] or y + cy <= frame[1] or x + cx + cw >= frame[2]
+                   or y + cy + ch >= frame[3])
+        out.append(Region(m, sig, bool(touches)))
+    return out
+
+
+def _match_signatures(a: list[Region], b: list[Region]) -> np.ndarray:
+    """Assignment of regions b to regions a by affine-invariant signatures."""
+    sa = np.log(np.array([r.signature for r in a]) + 1e-3)
+    sb = np.log(np.array([r.signature for r in b]) + 1e-3)
+    cost = np.abs(sa[:, None, :] - sb[None, :, :]).sum(axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    return cols[np.argsort(rows)]
+
+
+def _match_tracks(previous: list[Region], current: list[Region]) -> np.ndarray:
+    """Assignment by centroid distance (in units of the region's size) and log-area change."""
+    cost = np.zeros((len(previous), len(current)))
+    for i, p in enumerate(previous):
+        size = np.sqrt(p.moments.area)
+        for j, c in enumerate(current):
+            d = np.linalg.norm(c.moments.centroid - p.moments.centroid) / size
+            cost[i, j] = d + abs(np.log(c.moments.area / p.moments.area))
+    rows, cols = linear_sum_assignment(cost)
+    return cols[np.argsort(rows)]
+
+
+class ContourFeatures:
+    """Omega of each landmark from images: the target view is recorded from a target image."""
+
+    def __init__(self, target_image: np.ndarray, count: int, width: int,
+                 inset: tuple[int, int, int, int] | None = None, bounded: bool = True):
+        self.count, self.width, self.inset, self.bounded = count, width, inset, bounded
+        regions = extract_regions(target_image, count, inset)
+        if len(regions) < count:
+            raise ValueError(f"the target image shows {len(regions)} landmark region(s), "
+                             f"expected {count}")
+        self.target = regions  # landmark i is the i-th largest region of the target view
+        self.previous: list[Region] | None = None
+        self.offset = np.array(inset[:2], float) if inset else np.zeros(2)
+
+    def measure(self, image: np.ndarray) -> Measurement:
+        regions = extract_regions(image, self.count, self.inset)
+        if len(regions) < self.count:
+            return Measurement(np.zeros(0), ok=False,
+                               reason=f"found {len(regions)} landmark region(s) of {self.count}")
+        if self.previous is None:
+            order = _match_signatures(self.target, regions)
+        else:
+            order = _match_tracks(self.previous, regions)
+        current = [regions[j] for j in order]
+        omega = []
+        for i, (t, c) in enumerate(zip(self.target, current, strict=True)):
+            if self.bounded and c.touches_border:
+                return Measurement(np.zeros(0), ok=False,
+                                   reason=f"landmark {i} is partly outside the image")
+            est = affine_from_moments(t.moments, c.moments)
+            if not est:
+                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
+            omega.append(invariants(Affine(est.matrix, est.translation), self.width))
+        self.previous = current
+        point = np.mean([c.moments.centroid for c in current], axis=0) - self.offset
+        target = np.mean([t.moments.centroid for t in self.target], axis=0) - self.offset
+        return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)
