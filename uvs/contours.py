@@ -8,6 +8,7 @@ centroid and area afterwards; each affine map comes from :mod:`uvs.moments`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -25,8 +26,17 @@ MIN_AREA = 20  # px: smaller components are noise
 @dataclass(frozen=True)
 class Region:
     moments: Moments
-    signature: np.ndarray  # (7,) |c_pq| of the whitened region: affine invariant
     touches_border: bool
+
+    @cached_property
+    def whitened(self) -> np.ndarray:
+        """(7,) complex moments c_pq of the whitened region."""
+        return complex_moments(self.moments, whitening(self.moments))
+
+    @property
+    def signature(self) -> np.ndarray:
+        """|c_pq| of the whitened region: affine invariant."""
+        return np.abs(self.whitened)
 
 
 def extract_regions(image: np.ndarray, count: int,
@@ -37,7 +47,7 @@ def extract_regions(image: np.ndarray, count: int,
     reaching outside it touches the border.
     """
     h, w = image.shape
-    mask = (image >= THRESHOLD).astype(np.uint8)
+    mask = cv2.threshold(image, THRESHOLD - 1, 1, cv2.THRESH_BINARY)[1]  # >= THRESHOLD
     x, y, bw, bh = cv2.boundingRect(mask)
     if bw == 0 or bh == 0:
         return []
@@ -60,10 +70,9 @@ def extract_regions(image: np.ndarray, count: int,
         near = cv2.dilate(local, kernel)
         weights = image[y0:y1, x0:x1].astype(float) * near / 255.0
         m = image_moments(weights, origin=(float(x0), float(y0)))
-        sig = np.abs(complex_moments(m, whitening(m)))
         touches = (x + cx <= frame[0] or y + cy <= frame[1] or x + cx + cw >= frame[2]
                    or y + cy + ch >= frame[3])
-        out.append(Region(m, sig, bool(touches)))
+        out.append(Region(m, bool(touches)))
     return out
 
 
@@ -117,7 +126,7 @@ class ContourFeatures:
             if self.bounded and c.touches_border:
                 return Measurement(np.zeros(0), ok=False,
                                    reason=f"landmark {i} is partly outside the image")
-            est = affine_from_moments(t.moments, c.moments)
+            est = affine_from_moments(t.moments, c.moments, target_whitened=t.whitened)
             if not est:
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
             omega.append(invariants(Affine(est.matrix, est.translation), self.width))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -17,7 +18,11 @@ class Landmark:
     plane2world: np.ndarray
 
     def world_vertices(self) -> np.ndarray:
-        """(N, 3) vertices in the world frame."""
+        """(N, 3) vertices in the world frame (computed once; the landmark is frozen)."""
+        return self._world.copy()
+
+    @cached_property
+    def _world(self) -> np.ndarray:
         v = np.column_stack([self.vertices, np.zeros(len(self.vertices))])
         return apply(self.plane2world, v)
 

@@ -85,6 +85,9 @@ def whitening(m: Moments) -> np.ndarray:
     return (vecs / np.sqrt(np.maximum(vals, 1e-300))) @ vecs.T
 
 
+_BINOM = [np.array([comb(n, k) for k in range(n + 1)], float) for n in range(ORDER + 1)]
+
+
 def complex_moments(m: Moments, w: np.ndarray) -> np.ndarray:
     """Area-normalised ``c_pq`` of the whitened region ``u = W (x - c)`` for PAIRS.
 
@@ -92,15 +95,17 @@ def complex_moments(m: Moments, w: np.ndarray) -> np.ndarray:
     ``z^p conj(z)^q`` expands binomially into central moments of order p + q.
     """
     a, b = complex(w[0, 0], w[1, 0]), complex(w[0, 1], w[1, 1])
+    ks = np.arange(ORDER + 1)
+    pa, pb = a ** ks, b ** ks
+    qa, qb = pa.conj(), pb.conj()
     out = np.empty(len(PAIRS), complex)
     for n, (p, q) in enumerate(PAIRS):
-        zp = np.array([comb(p, k) * a ** (p - k) * b ** k for k in range(p + 1)])
-        zq = np.array([comb(q, k) * a.conjugate() ** (q - k) * b.conjugate() ** k
-                       for k in range(q + 1)])
+        zp = _BINOM[p] * pa[p::-1] * pb[:p + 1]  # coefficient of x^(p-k) y^k
+        zq = _BINOM[q] * qa[q::-1] * qb[:q + 1]
         coef = np.convolve(zp, zq)  # coefficient of x^(p+q-k) y^k
         deg = p + q
-        out[n] = sum(coef[k] * m.mu[deg - k, k] for k in range(deg + 1)) / m.area
-    return out
+        out[n] = coef @ m.mu[deg - ks[:deg + 1], ks[:deg + 1]]
+    return out / m.area
 
 
 @dataclass(frozen=True)
@@ -110,10 +115,16 @@ class RotationFit:
     score: float
 
 
-def _score(theta: np.ndarray, c1: np.ndarray, c2: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    k = np.array([p - q for p, q in PAIRS], float)
-    rot = np.exp(1j * np.multiply.outer(theta, k))  # (T, P)
-    return (weights * (c2.conj() * c1 * rot).real).sum(axis=-1)
+_K = np.array([p - q for p, q in PAIRS], float)
+_GRID = np.linspace(-np.pi, np.pi, GRID, endpoint=False)
+_TABLE = np.exp(1j * np.multiply.outer(_GRID, _K))  # (GRID, pairs), computed once
+
+
+def _score(theta: np.ndarray | None, c1: np.ndarray, c2: np.ndarray,
+           weights: np.ndarray) -> np.ndarray:
+    """Score at angles ``theta`` (None: the search grid)."""
+    rot = _TABLE if theta is None else np.exp(1j * np.multiply.outer(theta, _K))
+    return (rot @ (weights * c2.conj() * c1)).real
 
 
 def fit_rotation(c1: np.ndarray, c2: np.ndarray) -> RotationFit:
@@ -130,10 +141,10 @@ def fit_rotation(c1: np.ndarray, c2: np.ndarray) -> RotationFit:
     if norm <= 0:
         return RotationFit(0.0, 1.0, 0.0)
     weights = weights / norm
-    k = np.array([p - q for p, q in PAIRS], float)
-    grid = np.linspace(-np.pi, np.pi, GRID, endpoint=False)
-    s = _score(grid, c1, c2, weights)
-    peaks = np.flatnonzero((s >= np.roll(s, 1)) & (s > np.roll(s, -1)))
+    k, grid = _K, _GRID
+    s = _score(None, c1, c2, weights)
+    ring = np.concatenate([s[-1:], s, s[:1]])
+    peaks = np.flatnonzero((s >= ring[:-2]) & (s > ring[2:]))
     if len(peaks) == 0:
         return RotationFit(0.0, 1.0, float(s.max()))
     order = peaks[np.argsort(s[peaks])[::-1]]
@@ -168,13 +179,17 @@ class AffineEstimate:
         return self.ok
 
 
-def affine_from_moments(target: Moments, current: Moments,
-                        ambiguity: float = AMBIGUITY) -> AffineEstimate:
-    """Affine map from the target region to the current one (see module docstring)."""
+def affine_from_moments(target: Moments, current: Moments, ambiguity: float = AMBIGUITY,
+                        target_whitened: np.ndarray | None = None) -> AffineEstimate:
+    """Affine map from the target region to the current one (see module docstring).
+
+    ``target_whitened`` may pass the target's complex moments when they are computed once.
+    """
     if target.area <= 0 or current.area <= 0:
         return AffineEstimate(np.eye(2), np.zeros(2), 0.0, False, "empty region")
     w1, w2 = whitening(target), whitening(current)
-    fit = fit_rotation(complex_moments(target, w1), complex_moments(current, w2))
+    c1 = complex_moments(target, w1) if target_whitened is None else target_whitened
+    fit = fit_rotation(c1, complex_moments(current, w2))
     c, s = np.cos(fit.theta), np.sin(fit.theta)
     matrix = np.linalg.solve(w2, np.array([[c, -s], [s, c]]) @ w1)
     translation = current.centroid - target.centroid

@@ -43,8 +43,11 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
                  labels(len(spec.landmarks)))
     result: RunResult | None = None
     try:
-        log.write_scene([lm.world_vertices() for lm in run.scene.landmarks],
-                        run.scene.render(run.target2world), run.scene.target_points)
+        scene = run.scene
+        target_image = scene.target_image if scene.contours is not None \
+            else scene.render(run.target2world)
+        log.write_scene([lm.world_vertices() for lm in scene.landmarks], target_image,
+                        scene.target_points if scene.contours is None else None)
         for move in run.moves():
             log.write(move)
             if on_move is not None:

@@ -4,16 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from uvs.contours import ContourFeatures
 from uvs.features import affine_from_points, invariants
 from uvs.log import LogData
 from uvs.spec import parse_spec
 
 
 def verify_log(data: LogData) -> str:
-    """Largest difference between recorded omega and omega recomputed from recorded points."""
-    if not data.spec_text or not data.target_points:
-        return "verify: the log holds no spec or target points to recompute from"
-    width = parse_spec(data.spec_text, "spec.yaml").camera.resolution[0]
+    """Largest difference between recorded omega and omega recomputed from the record.
+
+    Contours: from the recorded images, tracked from the recorded target image as in the run.
+    Points: from the recorded image points.
+    """
+    if not data.spec_text:
+        return "verify: the log holds no spec"
+    spec = parse_spec(data.spec_text, "spec.yaml")
+    width = spec.camera.resolution[0]
+    if spec.features == "contours":
+        return _verify_contours(data, width, len(spec.landmarks))
+    if not data.target_points:
+        return "verify: the log holds no target points to recompute from"
     worst, checked = 0.0, 0
     for move in data.moves:
         if not move.points or not np.all(np.isfinite(move.omega)):
@@ -23,4 +33,24 @@ def verify_log(data: LogData) -> str:
         worst = max(worst, float(np.abs(again - move.omega).max()))
         checked += 1
     return f"verify: {checked} moves recomputed from recorded points; largest |omega| " \
+           f"difference {worst:.3g}"
+
+
+def _verify_contours(data: LogData, width: int, count: int) -> str:
+    if data.target_image is None:
+        return "verify: the log holds no target image"
+    h, w = data.target_image.shape
+    pad = (w - width) // 2
+    inset = (pad, pad, w - pad, h - pad)
+    features = ContourFeatures(data.target_image, count, width, inset)
+    worst, checked = 0.0, 0
+    for move in data.moves:
+        if move.image is None or not np.all(np.isfinite(move.omega)) or not move.omega.size:
+            continue
+        meas = features.measure(move.image)
+        if not meas:
+            return f"verify: move {move.move}: {meas.reason}"
+        worst = max(worst, float(np.abs(meas.omega - move.omega).max()))
+        checked += 1
+    return f"verify: {checked} moves recomputed from recorded images; largest |omega| " \
            f"difference {worst:.3g}"

@@ -1,0 +1,118 @@
+"""Accuracy and cost of the moment-based affine estimate on random warps of each preset.
+
+    python benchmarks/contour_accuracy.py [--warps 1000] [--blur 1 --grey-noise 20]
+
+For each warp: render the preset (radius 40 to 80 px, 640 x 480) before and after a random affine
+warp (scale 0.6 to 1.5, rotation +-180 deg, shear +-0.3), extract both regions, estimate the
+affine map from their moments and report the mean error of the mapped vertices (px).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from uvs.camera import Intrinsics
+from uvs.contours import extract_regions
+from uvs.geometry import transform
+from uvs.landmarks import PRESETS, Landmark, preset_vertices
+from uvs.moments import affine_from_moments
+from uvs.render import degrade, render
+
+INTR = Intrinsics(640, 480, 100.0)  # a plane at depth 1: one unit is 100 px... scaled below
+
+
+def draw(vertices_px: np.ndarray, rng, blur: float, noise: float) -> np.ndarray:
+    # orthographic-equivalent: the plane at depth 1 with f = 100 px; place pixels directly
+    lm = Landmark((vertices_px - INTR.principal_point) / INTR.focal_length,
+                  transform(np.eye(3), [0.0, 0.0, 1.0]))
+    return degrade(render([lm], np.eye(4), INTR), blur, noise, rng)
+
+
+def random_warp(rng) -> np.ndarray:
+    s = rng.uniform(0.6, 1.5)
+    th = rng.uniform(-np.pi, np.pi)
+    sh = rng.uniform(-0.3, 0.3)
+    rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    return s * rot @ np.array([[1.0, sh], [0.0, 1.0]])
+
+
+def run(preset: str, warps: int, blur: float, noise: float, rng) -> tuple[np.ndarray, list]:
+    errors, times = [], []
+    for _ in range(warps):
+        radius = rng.uniform(40, 80)
+        base = preset_vertices(preset, 1.0)
+        base = base / np.linalg.norm(base, axis=1).max() * radius
+        a = random_warp(rng)
+        centre = np.array([320.0, 240.0]) + rng.uniform(-60, 60, 2)
+        src = base + centre
+        dst = base @ a.T + centre + rng.uniform(-30, 30, 2)
+        t0 = time.perf_counter()
+        im1, im2 = draw(src, rng, blur, noise), draw(dst, rng, blur, noise)
+        r1, r2 = extract_regions(im1, 1), extract_regions(im2, 1)
+        est = affine_from_moments(r1[0].moments, r2[0].moments)
+        times.append(time.perf_counter() - t0)
+        if not est:
+            errors.append(np.inf)
+            continue
+        mapped = (src - r1[0].moments.centroid) @ est.matrix.T + r2[0].moments.centroid
+        errors.append(float(np.linalg.norm(mapped - dst, axis=1).mean()))
+    return np.array(errors), times
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--warps", type=int, default=1000)
+    ap.add_argument("--blur", type=float, default=0.0)
+    ap.add_argument("--grey-noise", type=float, default=0.0)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
+    print(f"{'preset':10} {'median px':>9} {'p95 px':>7} {'max px':>8} {'> 5 px':>7} "
+          f"{'failed':>6} {'ms/pair':>8}")
+    for preset in PRESETS:
+        err, times = run(preset, args.warps, args.blur, args.grey_noise, rng)
+        finite = err[np.isfinite(err)]
+        print(f"{preset:10} {np.median(err):9.3f} {np.percentile(err, 95):7.3f} "
+              f"{finite.max() if finite.size else np.nan:8.3f} "
+              f"{np.mean(err > 5):7.2%} {np.mean(~np.isfinite(err)):6.2%} "
+              f"{1e3 * np.median(times):8.3f}")
+
+
+if __name__ == "__main__":
+    main()
+
+
+def pipeline_cost(repeats: int = 300, blur: float = 0.0, noise: float = 0.0) -> float:
+    """Median ms of one move's image pipeline for two landmarks at 640 x 480: render, extract,
+    two affine estimates (the target view's regions are computed once, as in a run)."""
+    from uvs.contours import ContourFeatures
+    from uvs.geometry import look_at
+    from uvs.sim import Scene
+
+    rng = np.random.default_rng(1)
+    lms = [Landmark(preset_vertices("l_shape", 2.0), transform(np.eye(3), [-1.5, 0, 0])),
+           Landmark(preset_vertices("irregular", 2.0), transform(np.eye(3), [1.6, 0.2, 0.5]))]
+    intr = Intrinsics(640, 480, 800.0)
+    target = look_at([0, 0, -12], [0, 0, 0])
+    scene = Scene(lms, intr, target, bounded=True, rng=rng, features="contours", blur=blur,
+                  grey_noise=noise)
+    assert isinstance(scene.contours, ContourFeatures)
+    poses = [look_at(rng.uniform(-1, 1, 3) + [0, 0, -12], rng.uniform(-0.3, 0.3, 3))
+             for _ in range(repeats)]
+    times = []
+    for pose in poses:
+        t0 = time.perf_counter()
+        meas = scene.measure(pose)
+        times.append(time.perf_counter() - t0)
+        assert meas, meas.reason
+    return 1e3 * float(np.median(times))
+
+
+if __name__ == "__main__":
+    for b, n in ((0.0, 0.0), (1.0, 20.0)):
+        print(f"pipeline, two landmarks, blur {b:g}, grey noise {n:g}: "
+              f"{pipeline_cost(blur=b, noise=n):.3f} ms per move (median)")
