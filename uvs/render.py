@@ -67,8 +67,8 @@ def render(landmarks: Sequence[Landmark], cam2world: np.ndarray,
     Pixel (r, c) covers [c - 0.5, c + 0.5] x [r - 0.5, r + 0.5] in image coordinates, so a
     vertex at (u, v) lies at column u, row v. Each pixel's grey level is the exact area of the
     polygon inside it (:func:`coverage`); cv2's anti-aliased fill bloats polygons by about
-    0.7 px, and 4 x 4 supersampling made omega from contours 100 times noisier than this. ``jitter`` moves each
-    projected vertex by Gaussian noise of that std (px), drawn from ``rng``.
+    0.7 px, and 4 x 4 supersampling made omega from contours 100 times noisier than this.
+    ``jitter`` moves each projected vertex by Gaussian noise of that std (px), drawn from ``rng``.
     """
     image = np.zeros((intrinsics.height, intrinsics.width), np.uint8)
     for landmark in landmarks:
@@ -154,6 +154,6 @@ def degrade(image: np.ndarray, blur: float = 0.0, grey_noise: float = 0.0,
         gen = np.random.default_rng(rng)
         cv2.setRNGSeed(int(gen.integers(2**31 - 1)))
         noise = np.empty(out.shape, np.int16)
-        cv2.randn(noise, 0.0, grey_noise)
+        cv2.randn(noise, np.array([0.0]), np.array([grey_noise]))
         out = np.clip(out.astype(np.int16) + noise, 0, 255).astype(np.uint8)
     return out
