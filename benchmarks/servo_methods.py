@@ -17,8 +17,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _job(args):
-    spec_path, method, index, start, noise, tol = args
+    spec_path, method, index, start, noise, tol, features = args
     spec, _ = load_spec(spec_path)
+    if features:
+        spec = spec.model_copy(update={"features": features})
     return trial(spec, method, index, start, noise, tol)
 
 
@@ -30,9 +32,13 @@ def main() -> None:
     ap.add_argument("--methods", default="calibration,perturbation,broyden")
     ap.add_argument("--noise", default="0")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--features", choices=["points", "contours"], default=None,
+                    help="override the specs' features")
     ap.add_argument("--aim", type=float, default=0.5,
                     help="the start camera looks at the landmarks +- this much per axis")
     args = ap.parse_args()
+    print(f"features: {args.features or 'as in the specs'}; success within 1% of the "
+          f"start-target distance noise-free, 2% with noise, and under 1 degree")
     print(f"{'spec':8} {'method':13} {'noise':>5} {'success':>8} {'med moves':>9} "
           f"{'p90':>6} {'path':>6} {'pos err':>9} {'ori err':>8} {'time s':>7}")
     with ProcessPoolExecutor(args.jobs) as pool:
@@ -43,7 +49,8 @@ def main() -> None:
                 tol = 0.01 if noise == 0 else 0.02
                 for method in args.methods.split(","):
                     t0 = time.perf_counter()
-                    jobs = [(spec_path, method, i, s, noise, tol) for i, s in enumerate(starts)]
+                    jobs = [(spec_path, method, i, s, noise, tol, args.features)
+                            for i, s in enumerate(starts)]
                     trials = list(pool.map(_job, jobs))
                     s = summarise(trials)
                     print(f"{spec.name:8} {method:13} {noise:5.2g} {s['success']:8.0%} "

@@ -135,6 +135,7 @@ def test_lost_grace_lets_the_landmark_come_back():
     for grace, status in ((2, "converged"), (1, "lost")):
         state.update(x=np.array([1.0]), n=0)
         c = Controller(measure, actuate, acts,
-                       ServoConfig(method="calibration", lost_grace=grace, step_translation=0.5))
+                       ServoConfig(method="calibration", lost_grace=grace, step_translation=0.5,
+                                   noise_samples=1))
         list(c.run())
         assert c.outcome.status == status, (grace, c.outcome)

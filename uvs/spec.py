@@ -138,6 +138,8 @@ class ServoSpec(Strict):
     fixation_mode: Literal["measured", "computed"] = "measured"
     fixation_tolerance: Positive = 0.003
     lost_grace: Annotated[int, Field(ge=0)] = 0
+    noise_samples: Annotated[int, Field(ge=1)] = 3
+    settle_moves: Annotated[int, Field(ge=0)] = 30
     gain: Annotated[float, Field(gt=0, le=2)] = 1.0
     excitation: Annotated[float, Field(ge=0)] = 0.3
     min_perturbation: Annotated[float, Field(gt=0, le=1)] = 0.05
@@ -183,7 +185,8 @@ class Spec(Strict):
             initial_motion=s.initial_motion, fixation=s.fixation, fixation_mode=s.fixation_mode,
             fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
-            divergence_factor=s.divergence.factor, lost_grace=s.lost_grace)
+            divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
+            noise_samples=s.noise_samples, settle_moves=s.settle_moves)
 
     def warnings(self) -> list[str]:
         """Problems that do not stop a run: affinely symmetric landmarks for contours."""

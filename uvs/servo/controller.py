@@ -16,6 +16,8 @@ from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo.config import ServoConfig
 
 MoveGen = Generator[Move, None, Measurement]
+NOISE_MARGIN = 10.0  # a deliberate move's effect should be this many times the noise
+SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 2)): Robbins-Monro
 INITIAL_SPEED = 0.25  # initial speed along the optical axis, as a fraction of its step limit
 
 
@@ -25,6 +27,14 @@ class Stop(Exception):
     def __init__(self, status: str, reason: str):
         super().__init__(reason)
         self.status, self.reason = status, reason
+
+
+class Settle(Exception):
+    """|omega| reached the noise floor: average the remaining error out (Controller.settle)."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
 
 
 class Controller:
@@ -59,6 +69,10 @@ class Controller:
         self._best = np.inf
         self._stalled = 0
         self._lost = 0
+        self.noise = np.zeros(0)
+        self.noise_norm = 0.0
+        self.tolerance = config.tolerance
+        self._settling = False
 
     # -- running -------------------------------------------------------------------------
     def run(self) -> Iterator[Move]:
@@ -73,18 +87,22 @@ class Controller:
             if not first:
                 raise Stop("lost", f"before the first move: {first.reason}")
             self.last = first
+            self._estimate_noise(first)
             self.omega0 = max(self.norm(), 1e-12)
             n = first.omega.size
             self.rows = np.array([i for i in range(n)
                                   if not (self.fixation_axes and i % 6 in (4, 5))])
             yield self._record(np.zeros(self.actuators.count), "start", None, first.omega,
                                None, "")
-            if self.norm() < self.config.tolerance:
+            if self.norm() < self.tolerance:
                 raise Stop("converged", "already at the target appearance")
             yield from self.fixate()
             if self.config.method == "perturbation":
                 yield from self.initial_motion()
-            yield from STRATEGIES[self.config.method](self)
+            try:
+                yield from STRATEGIES[self.config.method](self)
+            except Settle as settle:
+                yield from self.settle(settle.reason)
         except Stop as stop:
             self.outcome = Outcome(stop.status, stop.reason, self.moves, self.norm())
 
@@ -121,8 +139,13 @@ class Controller:
         self.last = meas
         yield self._record(command, kind, axis, meas.omega, updated, note)
         norm = self.norm()
-        if norm < cfg.tolerance:
-            raise Stop("converged", f"|omega| = {norm:.3g} < tolerance {cfg.tolerance:g}")
+        if norm < self.tolerance and self.noise_norm > 0 and not self._settling \
+                and self.config.settle_moves > 0 and self.jacobian is not None:
+            raise Settle(f"|omega| = {norm:.3g} < tolerance {self.tolerance:.3g} (the measured "
+                         f"noise floor)")
+        if norm < self.tolerance and not self._settling:
+            raise Stop("converged", f"|omega| = {norm:.3g} < tolerance {self.tolerance:.3g}"
+                       + (" (the measured noise floor)" if self.tolerance > cfg.tolerance else ""))
         if norm > cfg.divergence_factor * self.omega0:
             raise Stop("diverged", f"move {self.moves}: |omega| = {norm:.3g} exceeds "
                        f"{cfg.divergence_factor:g} x its initial {self.omega0:.3g}")
@@ -134,6 +157,11 @@ class Controller:
         return Move(move=self.moves, kind=kind, command=command.copy(), omega=omega.copy(),
                     step_limit=self.step_limit.copy(), axis=axis, jacobian=jac,
                     jacobian_axes=axes, updated_column=updated, note=note)
+
+    @property
+    def stalled_cycles(self) -> int:
+        """Cycles since the last new best |omega|."""
+        return self._stalled
 
     def end_cycle(self) -> None:
         """Divergence check at the end of each cycle of the method."""
@@ -176,8 +204,14 @@ class Controller:
             gain = float(np.linalg.norm(column[self.rows]))
             if gain > 0:
                 size = min(self.perturbation[axis], fraction * self.norm() / gain)
-        # never below min_perturbation x the spec's size: measurement noise would swamp it
-        return max(size, self.config.min_perturbation * self.perturbation[axis])
+        # never below min_perturbation x the spec's size, nor (with an estimate) below the move
+        # whose effect is NOISE_MARGIN times the measured noise: noise would swamp it
+        floor = self.config.min_perturbation * self.perturbation[axis]
+        if column is not None and self.noise_norm > 0:
+            gain = float(np.linalg.norm(column[self.rows]))
+            if gain > 0:
+                floor = max(floor, NOISE_MARGIN * self.noise_norm / gain)
+        return min(max(size, floor), self.perturbation[axis])
 
     def adapt(self, axis: int, column: np.ndarray) -> None:
         """Adaptive step limits: slow an axis whose motion changes the appearance a lot."""
@@ -196,7 +230,10 @@ class Controller:
         """Deliberate moves along each servoed axis in turn; returns the (6n, k) Jacobian.
 
         Moves are chained (each column from consecutive measurements); ``sign`` alternates
-        between calls so that the calibration moves do not add up to a drift.
+        between calls so that the calibration moves do not add up to a drift. Where the change
+        a move caused is under NOISE_MARGIN times the measured noise, the axis moves on by twice
+        as much (up to its step limit) and the column is taken over the whole run of moves: a
+        column below the noise is noise.
         """
         n = self.last.omega.size
         jac = np.zeros((n, len(self.axes))) if self.jacobian is None else self.jacobian.copy()
@@ -204,20 +241,74 @@ class Controller:
         for col, j in enumerate(self.axes):
             delta = sign * self.perturbation[j] * scale
             before = self.last.omega
+            total = 0.0
+            while True:
+                total += delta
 
-            def update(meas: Measurement, col=col, j=j, delta=delta, before=before) -> int:
-                jac[:, col] = (meas.omega - before) / delta
-                self.adapt(j, jac[:, col])
-                return j
+                def update(meas: Measurement, col=col, j=j, total=total, before=before) -> int:
+                    jac[:, col] = (meas.omega - before) / total
+                    return j
 
-            cmd = np.zeros(self.actuators.count)
-            cmd[j] = delta
-            yield from self.move(cmd, "calibration", axis=j, update=update)
+                cmd = np.zeros(self.actuators.count)
+                cmd[j] = delta
+                yield from self.move(cmd, "calibration", axis=j, update=update)
+                effect = float(np.linalg.norm((self.last.omega - before)[self.rows]))
+                if effect >= NOISE_MARGIN * self.noise_norm \
+                        or abs(total + 2 * delta) > self.step_limit[j]:
+                    break
+                delta *= 2.0
+            self.adapt(j, jac[:, col])
         return jac
 
     def solve(self, jac: np.ndarray) -> np.ndarray:
-        """Least-squares move that nulls omega: ``-pinv(L) omega`` on the servoed rows."""
-        return -np.linalg.pinv(jac[self.rows]) @ self.last.omega[self.rows]
+        """Least-squares move that nulls omega: ``-pinv(L) omega`` on the servoed rows.
+
+        With measurement noise, damped (Tikhonov) in axis units normalised by the perturbation
+        sizes, with damping equal to the noise in |omega|: directions whose effect is lost in
+        the noise are not chased, where a plain pseudo-inverse amplifies the noise into large
+        moves. Noise-free this is exactly ``-pinv(L) omega``.
+        """
+        rows = self.rows
+        if self.noise_norm <= 0:
+            return -np.linalg.pinv(jac[rows]) @ self.last.omega[rows]
+        scale = self.perturbation[list(self.axes)]
+        u, sv, vt = np.linalg.svd(jac[rows] * scale, full_matrices=False)
+        gain = sv / (sv ** 2 + self.noise_norm ** 2)
+        return -scale * (vt.T @ (gain * (u.T @ self.last.omega[rows])))
+
+    def settle(self, reason: str) -> Iterator[Move]:
+        """At the noise floor, ``settle_moves`` steps of gain 1 / (k + 2) with the current
+        estimate: stochastic approximation, so the camera ends at the average of the noisy
+        corrections (pose noise down by about sqrt(k)) instead of at one noisy sample."""
+        self._settling = True
+        assert self.jacobian is not None
+        jac = self.jacobian.copy()
+        for k in range(self.config.settle_moves):
+            yield from self.fixate()
+            rows = self.rows
+            step = -np.linalg.pinv(jac[rows]) @ self.last.omega[rows]  # undamped: averaged
+            step = self.limit(step * min(1.0, SETTLE_GAIN / (k + 2.0)))
+            yield from self.move(self.command(step), "step", note="settle")
+        raise Stop("converged", f"{reason}; then {self.config.settle_moves} averaging moves")
+
+    def _estimate_noise(self, first: Measurement) -> None:
+        """Measurement noise from repeated measurements at rest (no move is made).
+
+        Sets :attr:`noise` (per entry of omega), :attr:`noise_norm` (its 2-norm: the |omega| to
+        expect at the target) and :attr:`tolerance`, the larger of the spec's tolerance and
+        twice the noise norm, so that a noisy run can end converged at its noise floor.
+        """
+        samples = [first.omega]
+        for _ in range(max(self.config.noise_samples - 1, 0)):
+            again = self._measure()
+            if again and again.omega.shape == first.omega.shape:
+                samples.append(again.omega)
+        self.noise = np.std(samples, axis=0, ddof=1) if len(samples) > 1 \
+            else np.zeros_like(first.omega)
+        self.noise_norm = float(np.linalg.norm(self.noise))
+        if self.noise_norm < 1e-3 * self.config.tolerance:  # rounding, not noise
+            self.noise, self.noise_norm = np.zeros_like(self.noise), 0.0
+        self.tolerance = max(self.config.tolerance, 2.0 * self.noise_norm)
 
     def initial_motion(self) -> Iterator[Move]:
         """One move along the optical axis, towards the landmarks if they look too small.

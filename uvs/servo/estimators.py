@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from uvs.records import Measurement, Move
-from uvs.servo.controller import Controller
+from uvs.servo.controller import NOISE_MARGIN, Controller
 
 
 def calibration(c: Controller) -> Iterator[Move]:
@@ -103,6 +103,7 @@ def perturbation(c: Controller) -> Iterator[Move]:
 # The first sweep at a quarter of the perturbation size: measured median path ratio 1.26 ->
 # 1.19 on fig3a (benchmarks/servo_methods.py); the estimate it gives is no worse.
 INITIAL_SWEEP = 0.25
+STALL_RECALIBRATE = 10  # cycles without a new best |omega| before a fresh sweep
 
 
 def broyden(c: Controller) -> Iterator[Move]:
@@ -112,7 +113,8 @@ def broyden(c: Controller) -> Iterator[Move]:
     translations and rotations weigh alike); a move too small to carry information, or whose
     observed change disagrees with the prediction by more than ``reject_ratio`` times the change
     itself, is not used; three rejections in a row, or a condition number of the normalised
-    Jacobian above ``condition_max``, trigger a fresh calibration sweep. A trust factor on the
+    Jacobian above ``condition_max``, or STALL_RECALIBRATE cycles without a new best |omega|
+    trigger a fresh calibration sweep (and reset the trust factor). A trust factor on the
     step limits halves when a step reduces |omega| by less than a quarter of what the estimate
     predicted, and grows back when the prediction holds, so a stale estimate cannot overshoot.
     """
@@ -125,10 +127,11 @@ def broyden(c: Controller) -> Iterator[Move]:
     turn, sign, rejected, trust = 0, 1.0, 0, 1.0
     while True:
         yield from c.fixate()
-        if rejected >= 3 or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
+        stalled = c.stalled_cycles in (STALL_RECALIBRATE, 2 * STALL_RECALIBRATE)
+        if rejected >= 3 or stalled or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
             sign = -sign
             jac = yield from c.calibrate(sign, c.error_scale())
-            rejected = 0
+            rejected, trust = 0, 1.0
         step = c.limit(cfg.gain * c.solve(jac))
         reach = float(np.max(np.abs(step) / c.step_limit[list(c.axes)]))
         if reach > trust:
@@ -151,6 +154,8 @@ def broyden(c: Controller) -> Iterator[Move]:
             unit = step / scale
             if float(unit @ unit) < 1e-6:
                 return None
+            if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * c.noise_norm:
+                return None  # the move's effect would be lost in the measurement noise
             residual = change - jac @ step
             if np.linalg.norm(residual[rows]) > reject_ratio * np.linalg.norm(change[rows]):
                 rejected += 1
@@ -161,7 +166,7 @@ def broyden(c: Controller) -> Iterator[Move]:
 
         yield from c.move(c.command(step), "step", update=update)
         actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
-        if predicted > 0:
+        if predicted > max(3.0 * c.noise_norm, 0.0):  # smaller is untestable in the noise
             ratio = actual / predicted
             if ratio < 0.25:
                 trust = max(trust * 0.5, 1e-3)
