@@ -116,15 +116,14 @@ def test_bounded_field_of_view_loses_the_landmark(experiments):
     assert "landmark 0" in result.outcome.reason
 
 
-def test_lost_grace_lets_the_landmark_come_back():
+def test_lost_grace_undoes_the_move_and_goes_on():
     from uvs.records import Actuators, Measurement
     from uvs.servo import Controller, ServoConfig
 
-    state = {"x": np.array([1.0]), "n": 0}
+    state = {"x": np.array([1.0])}
 
-    def measure():
-        state["n"] += 1
-        if state["n"] in (3, 4):  # unmeasurable on two moves
+    def measure():  # the landmark leaves the view beyond x = 1.05
+        if state["x"][0] > 1.05:
             return Measurement(np.zeros(0), ok=False, reason="landmark 0 is partly outside")
         return Measurement(np.concatenate([state["x"], np.zeros(5)]))
 
@@ -132,10 +131,12 @@ def test_lost_grace_lets_the_landmark_come_back():
         state["x"] = state["x"] + cmd
 
     acts = Actuators(names=("a",), kinds=("translation",))
-    for grace, status in ((2, "converged"), (1, "lost")):
-        state.update(x=np.array([1.0]), n=0)
+    for grace, status in ((1, "converged"), (0, "lost")):
+        state["x"] = np.array([1.0])
         c = Controller(measure, actuate, acts,
                        ServoConfig(method="calibration", lost_grace=grace, step_translation=0.5,
                                    noise_samples=1))
-        list(c.run())
+        moves = list(c.run())
         assert c.outcome.status == status, (grace, c.outcome)
+        if grace:
+            assert moves[2].kind == "recover" and "undo" in moves[2].note

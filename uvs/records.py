@@ -70,6 +70,8 @@ class Move:
     joints: np.ndarray | None = None
     image: np.ndarray | None = None
     points: tuple[np.ndarray, ...] = ()  # measured image points per landmark (features: points)
+    target_joints: np.ndarray | None = None
+    robot_note: str = ""  # what the robot controller did to the command (clipped, out of reach)
 
     @property
     def omega_norm(self) -> float:

@@ -11,6 +11,7 @@ import numpy as np
 from uvs.geometry import position_error, rotation_angle_deg
 from uvs.records import Move, Outcome
 from uvs.robots.free_flyer import FreeFlyer
+from uvs.robots.scorbot import ScorbotER7
 from uvs.servo import Controller
 from uvs.sim import Scene
 from uvs.spec import Spec
@@ -54,17 +55,25 @@ class Run:
     """
 
     def __init__(self, spec: Spec, render: bool = True,
-                 start2world: np.ndarray | None = None, pixel_noise: float | None = None):
+                 start2world: np.ndarray | None = None, pixel_noise: float | None = None,
+                 start_joints: np.ndarray | None = None):
         self.spec = spec
         self.render = render
-        self.target2world = spec.target.cam2world()
-        self.start2world = spec.start.cam2world() if start2world is None else start2world
+        self.target2world = spec.cam2world("target")
+        self.target_joints = spec.joints("target")
+        self.robot: FreeFlyer | ScorbotER7
+        if spec.robot.model == "scorbot_er7":
+            joints = spec.joints("start") if start_joints is None else start_joints
+            self.robot = ScorbotER7(joints, spec.robot.control, spec.robot.flange2camera())
+        else:
+            self.robot = FreeFlyer(spec.cam2world("start") if start2world is None
+                                   else start2world)
+        self.start2world = self.robot.cam2world.copy()
         noise = spec.camera.pixel_noise if pixel_noise is None else pixel_noise
         self.scene = Scene(spec.landmark_objects(), spec.intrinsics(), self.target2world,
                            pixel_noise=noise, bounded=spec.camera.field_of_view == "bounded",
                            rng=spec.seed, features=spec.features, blur=spec.camera.blur,
                            grey_noise=spec.camera.grey_noise)
-        self.robot = FreeFlyer(self.start2world)
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
             if spec.servo.fixation_mode == "computed" else None
@@ -95,9 +104,15 @@ class Run:
         if self.render:
             image = self.scene.last_image if self.scene.contours is not None \
                 else self.scene.render(self.robot.cam2world)
+        joints = self.robot.joints
+        clip = getattr(self.robot, "last_clip", None)
         return dataclasses.replace(move, cam2world=self.robot.cam2world.copy(),
-                                   target2world=self.target2world, joints=self.robot.joints,
-                                   image=image, points=self.controller.last.points)
+                                   target2world=self.target2world,
+                                   joints=None if joints is None else joints.copy(),
+                                   target_joints=self.target_joints, image=image,
+                                   points=self.controller.last.points,
+                                   robot_note=clip.reason if clip is not None and clip.clipped
+                                   and move.move > 0 else "")
 
     def _evaluate(self, outcome: Outcome | None) -> RunResult:
         assert outcome is not None

@@ -75,18 +75,46 @@ class LandmarkSpec(Strict):
         return v
 
 
+class MountSpec(Strict):
+    position: Vec3 = (0.0, 0.0, 60.0)  # mm, in the tool flange frame
+    rotation: Vec3 = (0.0, 0.0, 90.0)  # extrinsic XYZ degrees: image y points down at zero
+
+
 class RobotSpec(Strict):
-    model: Literal["free_flyer"] = "free_flyer"
+    model: Literal["free_flyer", "scorbot_er7"] = "free_flyer"
+    control: Literal["joint", "cartesian"] = "joint"
+    camera_mount: MountSpec = MountSpec()
+
+    def flange2camera(self) -> np.ndarray:
+        m = self.camera_mount
+        return transform(euler_to_matrix(m.rotation), np.asarray(m.position, float))
+
+
+Vec5 = tuple[float, float, float, float, float]
 
 
 class PoseSpec(Strict):
-    position: Vec3
+    """A camera pose (free flyer: position + rotation or look_at) or an arm configuration
+    (scorbot_er7: joints in degrees, or a Cartesian tool pose x, y, z mm, pitch, roll deg)."""
+
+    position: Vec3 | None = None
     rotation: Vec3 | None = None
     look_at: Vec3 | None = None
     up: Vec3 = (0.0, -1.0, 0.0)
+    joints: Vec5 | None = None
+    tool: Vec5 | None = None
 
     @model_validator(mode="after")
     def _one_orientation(self) -> PoseSpec:
+        if self.joints is not None or self.tool is not None:
+            if self.joints is not None and self.tool is not None:
+                raise ValueError("give joints or tool, not both")
+            if self.position is not None or self.rotation is not None \
+                    or self.look_at is not None:
+                raise ValueError("an arm pose is joints or tool alone (no position)")
+            return self
+        if self.position is None:
+            raise ValueError("give position (with rotation or look_at), joints or tool")
         if (self.rotation is None) == (self.look_at is None):
             raise ValueError("give exactly one of rotation or look_at")
         if self.look_at is not None:
@@ -94,6 +122,7 @@ class PoseSpec(Strict):
         return self
 
     def cam2world(self) -> np.ndarray:
+        assert self.position is not None
         if self.look_at is not None:
             return look_at(self.position, self.look_at, self.up)
         assert self.rotation is not None
@@ -163,6 +192,27 @@ class Spec(Strict):
     log: LogSpec = LogSpec()
 
     # -- builders --------------------------------------------------------------------------
+    def joints(self, which: str) -> np.ndarray | None:
+        """Joint angles (deg) of the arm's start or target; None for the free flyer."""
+        from uvs.robots.scorbot import inverse
+
+        pose: PoseSpec = getattr(self, which)
+        if pose.joints is not None:
+            return np.asarray(pose.joints, float)
+        if pose.tool is not None:
+            return inverse(np.asarray(pose.tool, float))
+        return None
+
+    def cam2world(self, which: str) -> np.ndarray:
+        """Camera pose of the start or target (the arm's through its kinematics)."""
+        if self.robot.model == "scorbot_er7":
+            from uvs.robots.scorbot import forward
+
+            joints = self.joints(which)
+            assert joints is not None
+            return forward(joints) @ self.robot.flange2camera()
+        return getattr(self, which).cam2world()
+
     def landmark_objects(self) -> list[Landmark]:
         return [Landmark(lm.polygon(),
                          transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float)))
@@ -279,9 +329,39 @@ def parse_spec(text: str, path: str = "<spec>") -> Spec:
     return spec
 
 
-def _check_visibility(spec: Spec, path: str) -> None:
+def _check_robot_poses(spec: Spec, path: str) -> None:
+    from uvs.robots.scorbot import JOINT_LIMITS, inverse
+
+    arm = spec.robot.model == "scorbot_er7"
     for which in ("start", "target"):
-        pose = getattr(spec, which).cam2world()
+        pose: PoseSpec = getattr(spec, which)
+        if not arm and pose.position is None:
+            raise SpecError(path, which, "the free flyer's pose is a position with rotation or "
+                            "look_at (joints and tool are for scorbot_er7)")
+        if arm and pose.joints is None and pose.tool is None:
+            raise SpecError(path, which, "scorbot_er7 poses are joints: [5 angles, deg] or "
+                            "tool: [x, y, z mm, pitch, roll deg]")
+        if arm and pose.tool is not None:
+            if spec.robot.control != "cartesian":
+                raise SpecError(path, f"{which}.tool", "a tool pose needs robot.control: "
+                                "cartesian (give joints for joint control)")
+            if inverse(np.asarray(pose.tool, float)) is None:
+                raise SpecError(path, f"{which}.tool", "out of the arm's reach")
+        joints = spec.joints(which) if arm else None
+        if joints is not None:
+            lo, hi = JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]
+            bad = np.flatnonzero((joints < lo - 1e-9) | (joints > hi + 1e-9))
+            if bad.size:
+                i = int(bad[0])
+                raise SpecError(path, f"{which}.{'joints' if pose.joints else 'tool'}",
+                                f"joint {i} at {joints[i]:.1f} deg is outside its limits "
+                                f"[{lo[i]:g}, {hi[i]:g}]")
+
+
+def _check_visibility(spec: Spec, path: str) -> None:
+    _check_robot_poses(spec, path)
+    for which in ("start", "target"):
+        pose = spec.cam2world(which)
         for i, lm in enumerate(spec.landmark_objects()):
             if np.any(depths(lm.world_vertices(), pose) <= 0):
                 raise SpecError(path, which, f"landmark {i} is (partly) behind the camera")

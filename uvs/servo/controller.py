@@ -57,11 +57,15 @@ class Controller:
         fix = actuators.fixation_axes if config.fixation else None
         if config.fixation and fix is None:
             raise ValueError("fixation requested but the robot names no fixation axes")
-        self.fixation_axes: tuple[int, ...] = tuple(fix) if fix else ()
+        # Two fixation axes are used as given; with more candidates the best-conditioned pair
+        # is chosen from measured image motion at the start (choose_fixation_axes).
+        self.fixation_candidates: tuple[int, ...] = tuple(fix) if fix else ()
+        self.fixation_axes: tuple[int, ...] = self.fixation_candidates[:2]
         self.axes = tuple(j for j in range(actuators.count) if j not in self.fixation_axes)
         self.moves = 0
         self.jacobian: np.ndarray | None = None
-        self.fixation_jacobian: np.ndarray | None = None
+        self.fixation_jacobian: np.ndarray | None = None  # (2, 2) fixation point per axis
+        self.fixation_columns: np.ndarray | None = None  # (6n, 2) omega per fixation axis
         self.initial_velocity = np.zeros(actuators.count)
         self.outcome: Outcome | None = None
         self.last = Measurement(omega=np.zeros(0))
@@ -73,6 +77,7 @@ class Controller:
         self.noise_norm = 0.0
         self.tolerance = config.tolerance
         self._settling = False
+        self.recovered = False  # the last move lost a landmark and was undone
 
     # -- running -------------------------------------------------------------------------
     def run(self) -> Iterator[Move]:
@@ -94,6 +99,8 @@ class Controller:
                                   if not (self.fixation_axes and i % 6 in (4, 5))])
             yield self._record(np.zeros(self.actuators.count), "start", None, first.omega,
                                None, "")
+            if len(self.fixation_candidates) > 2:
+                yield from self.choose_fixation_axes()
             if self.norm() < self.tolerance:
                 raise Stop("converged", "already at the target appearance")
             yield from self.fixate()
@@ -124,13 +131,23 @@ class Controller:
         self._actuate(command)
         self.moves += 1
         meas = self._measure()
+        self.recovered = False
         if not meas:
             nan = np.full_like(self.last.omega, np.nan)
             yield self._record(command, kind, axis, nan, None, meas.reason)
             self._lost += 1
-            if self._lost > cfg.lost_grace:
+            if self._lost > cfg.lost_grace or self.moves >= cfg.max_moves:
                 raise Stop("lost", f"move {self.moves}: {meas.reason}")
-            return self.last  # within the grace: carry on from the last good measurement
+            # within the grace: undo the move and carry on from where the landmarks were seen
+            self._actuate(-command)
+            self.moves += 1
+            back = self._measure()
+            yield self._record(-command, "recover", axis, back.omega if back else nan, None,
+                               f"undo: {meas.reason}")
+            if not back:
+                raise Stop("lost", f"move {self.moves}: {back.reason} (undo failed)")
+            self.last, self.recovered = back, True
+            return back
         self._lost = 0
         if not np.all(np.isfinite(meas.omega)):
             yield self._record(command, kind, axis, meas.omega, None, "omega not finite")
@@ -355,28 +372,81 @@ class Controller:
                 step = -np.linalg.solve(self.fixation_jacobian, err)
             step = self.limit(step, fa)
             before = err
-            g = self.fixation_jacobian
+            omega_before = self.last.omega
+            g, cols = self.fixation_jacobian, self.fixation_columns
 
-            def update(meas: Measurement, step=step, before=before, g=g) -> None:
+            def update(meas: Measurement, step=step, before=before, g=g, cols=cols,
+                       omega_before=omega_before) -> None:
                 if g is None:
                     return None
                 om = meas.omega
                 change = np.array([om[4::6].mean(), om[5::6].mean()]) - before
                 g += np.outer(change - g @ step, step) / float(step @ step)
+                if cols is not None:
+                    full = om - omega_before
+                    cols += np.outer(full - cols @ step, step) / float(step @ step)
                 return None
 
             yield from self.move(self.command(step, fa), "fixation", update=update)
 
+    def choose_fixation_axes(self) -> Iterator[Move]:
+        """Measure the fixation point's image motion for each candidate axis (one small move
+        each) and fixate with the pair whose 2 x 2 motion is best conditioned; the others are
+        servoed. On an arm this is robot-independent: whichever two joints move the image
+        point along independent directions from this pose."""
+        cols, full = {}, {}
+        for j in self.fixation_candidates:
+            before, omega_before = self.fixation_error(), self.last.omega
+            cmd = np.zeros(self.actuators.count)
+            cmd[j] = self.perturbation[j]
+            yield from self.move(cmd, "fixation", axis=j, note="choosing fixation axes")
+            cols[j] = (self.fixation_error() - before) / self.perturbation[j]
+            full[j] = (self.last.omega - omega_before) / self.perturbation[j]
+        best, pair = -1.0, self.fixation_candidates[:2]
+        for i, a in enumerate(self.fixation_candidates):
+            for b in self.fixation_candidates[i + 1:]:
+                g = np.column_stack([cols[a], cols[b]]) * self.perturbation[[a, b]]
+                sv = np.linalg.svd(g, compute_uv=False)
+                if sv[-1] > best:
+                    best, pair = float(sv[-1]), (a, b)
+        self.fixation_axes = pair
+        self.fixation_jacobian = np.column_stack([cols[pair[0]], cols[pair[1]]])
+        self.fixation_columns = np.column_stack([full[pair[0]], full[pair[1]]])
+        self.axes = tuple(j for j in range(self.actuators.count) if j not in pair)
+
     def _measure_fixation_jacobian(self) -> Iterator[Move]:
         g = np.zeros((2, 2))
+        full = np.zeros((self.last.omega.size, 2))
         for col, j in enumerate(self.fixation_axes):
             delta = self.perturbation[j]
-            before = self.fixation_error()
+            before, omega_before = self.fixation_error(), self.last.omega
             cmd = np.zeros(self.actuators.count)
             cmd[j] = delta
             yield from self.move(cmd, "fixation", axis=j)
             g[:, col] = (self.fixation_error() - before) / delta
+            full[:, col] = (self.last.omega - omega_before) / delta
         self.fixation_jacobian = g
+        self.fixation_columns = full
+
+    def step_command(self, step: np.ndarray, jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Full command for a servo step, with fixation folded in: the fixation axes also move
+        to cancel the image motion of the fixation point that the step is predicted to cause
+        (from the tx, ty rows of ``jac``), so the landmarks stay in view during big steps.
+        Returns the command and the (2,) fixation part (zeros without fixation)."""
+        cmd = self.command(step)
+        if not self.fixation_axes or self.fixation_jacobian is None \
+                or self.config.fixation_mode != "measured":
+            return cmd, np.zeros(2)
+        shift = np.array([jac[4::6].mean(axis=0) @ step, jac[5::6].mean(axis=0) @ step])
+        try:
+            turn = -np.linalg.solve(self.fixation_jacobian, self.fixation_error() + shift)
+        except np.linalg.LinAlgError:
+            return cmd, np.zeros(2)
+        ratio = float(np.max(np.abs(turn) / self.step_limit[list(self.fixation_axes)]))
+        if ratio > 1.0:  # fixation could not keep up: shorten the whole move instead
+            cmd, turn = cmd / ratio, turn / ratio
+        cmd[list(self.fixation_axes)] = turn
+        return cmd, turn
 
     def _computed_fixation(self) -> np.ndarray:
         """The paper's calibrated fixation: rotation angles from the focal length (free flyer)."""

@@ -19,12 +19,17 @@ from uvs.servo.controller import NOISE_MARGIN, Controller
 
 
 def calibration(c: Controller) -> Iterator[Move]:
+    """Calibrate every axis, step, repeat; near the noise floor the last estimate is kept:
+    a sweep whose moves must stand out of the noise would carry the camera away again."""
     sign = 1.0
+    jac = None
     while True:
         yield from c.fixate()
-        jac = yield from c.calibrate(sign)
-        sign = -sign
-        yield from c.move(c.command(c.limit(c.solve(jac))), "step")
+        if jac is None or c.noise_norm == 0 or c.norm() > NOISE_MARGIN * c.noise_norm:
+            jac = yield from c.calibrate(sign)
+            sign = -sign
+        cmd, _fix_part = c.step_command(c.limit(c.solve(jac)), jac)
+        yield from c.move(cmd, "step")
         c.end_cycle()
 
 
@@ -147,10 +152,13 @@ def broyden(c: Controller) -> Iterator[Move]:
         predicted = float(np.linalg.norm(before[rows])
                           - np.linalg.norm((before + jac @ step)[rows]))
 
+        cmd, fix_part = c.step_command(step, jac)
+        fixing = c.fixation_columns @ fix_part if c.fixation_columns is not None else 0.0
+
         def update(meas: Measurement, step=step, before=before, jac=jac,
-                   rows=rows) -> int | None:
+                   rows=rows, fixing=fixing) -> int | None:
             nonlocal rejected
-            change = meas.omega - before
+            change = meas.omega - before - fixing  # the servo axes' part of the change
             unit = step / scale
             if float(unit @ unit) < 1e-6:
                 return None
@@ -164,7 +172,11 @@ def broyden(c: Controller) -> Iterator[Move]:
             jac[:] += np.outer(residual, unit / scale) / float(unit @ unit)
             return -1
 
-        yield from c.move(c.command(step), "step", update=update)
+        yield from c.move(cmd, "step", update=update)
+        if c.recovered:  # the step lost sight of a landmark and was undone: be more careful
+            trust = max(trust * 0.25, 1e-3)
+            c.end_cycle()
+            continue
         actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
         if predicted > max(3.0 * c.noise_norm, 0.0):  # smaller is untestable in the noise
             ratio = actual / predicted
