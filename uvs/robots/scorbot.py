@@ -77,6 +77,18 @@ def tool_coordinates(tool2base: np.ndarray) -> np.ndarray:
     return np.array([*tool2base[:3, 3], pitch, -roll])
 
 
+def tool_jacobian(joints_deg: np.ndarray) -> np.ndarray:
+    """(6, 5) geometric Jacobian of the flange: d(position mm, rotation vector rad) / d(joint
+    rad), in the base frame: column i is ``[z_i x (p - p_i), z_i]`` for revolute joint i."""
+    frames = link_frames(np.asarray(joints_deg, float))
+    tip = frames[-1][:3, 3]
+    cols = []
+    for f in frames[:-1]:
+        z, p = f[:3, 2], f[:3, 3]
+        cols.append(np.concatenate([np.cross(z, tip - p), z]))
+    return np.column_stack(cols)
+
+
 def inverse(coords: np.ndarray, dh=DH_ER7) -> np.ndarray | None:
     """Joint angles (deg) for Cartesian coordinates (x, y, z, pitch, roll); None if out of reach.
 
@@ -125,10 +137,12 @@ class ScorbotER7:
         self.last_clip = Clip()
         names = JOINT_NAMES if control == "joint" else CARTESIAN_NAMES
         kinds = ("rotation",) * 5 if control == "joint" else ("translation",) * 3 + ("rotation",) * 2
-        # Fixation candidates: base, wrist pitch, wrist roll (the paper uses pitch and roll; roll
-        # moves the fixation point only when the camera is off the roll axis). No actuator
-        # moves the camera along its optical axis.
-        fix = (0, 3, 4) if control == "joint" else (3, 4)
+        # Fixation candidates, of which the controller picks the best-conditioned pair from
+        # measured image motion: base, wrist pitch, wrist roll under joint control (the paper
+        # uses pitch and roll; roll moves the fixation point only when the camera is off the
+        # roll axis); every Cartesian axis under Cartesian control. No actuator moves the
+        # camera along its optical axis.
+        fix = (0, 3, 4) if control == "joint" else (0, 1, 2, 3, 4)
         self.actuators = Actuators(names=names, kinds=kinds, optical_axis=None,
                                    fixation_axes=fix)
 

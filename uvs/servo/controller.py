@@ -428,11 +428,14 @@ class Controller:
         self.fixation_jacobian = g
         self.fixation_columns = full
 
-    def step_command(self, step: np.ndarray, jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def step_command(self, step: np.ndarray, jac: np.ndarray,
+                     shorten: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Full command for a servo step, with fixation folded in: the fixation axes also move
         to cancel the image motion of the fixation point that the step is predicted to cause
         (from the tx, ty rows of ``jac``), so the landmarks stay in view during big steps.
-        Returns the command and the (2,) fixation part (zeros without fixation)."""
+        Where the fixation axes cannot keep up within their limits the whole move is shortened
+        (``shorten``) or the fixation part clipped. Returns the command and the (2,) fixation
+        part (zeros without fixation)."""
         cmd = self.command(step)
         if not self.fixation_axes or self.fixation_jacobian is None \
                 or self.config.fixation_mode != "measured":
@@ -443,8 +446,10 @@ class Controller:
         except np.linalg.LinAlgError:
             return cmd, np.zeros(2)
         ratio = float(np.max(np.abs(turn) / self.step_limit[list(self.fixation_axes)]))
-        if ratio > 1.0:  # fixation could not keep up: shorten the whole move instead
+        if ratio > 1.0 and shorten:  # fixation could not keep up: shorten the whole move
             cmd, turn = cmd / ratio, turn / ratio
+        elif ratio > 1.0:
+            turn = turn / ratio
         cmd[list(self.fixation_axes)] = turn
         return cmd, turn
 

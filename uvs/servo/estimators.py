@@ -73,23 +73,42 @@ def perturbation(c: Controller) -> Iterator[Move]:
             delta = sign * c.perturbation_size(j, jac[:, col] if known[col] else None, FRACTION)
             plus = np.zeros(k)
             plus[col] = delta
+            # With fixation, every move also turns the fixation axes to hold the fixation point
+            # (predicted from the estimate so far); their effect on omega, known from the
+            # fixation columns, is taken out before the comparison.
+            fixed = np.zeros(n)
             f0 = c.last.omega
-            yield from c.move(c.command(speed), "perturbation", axis=j, note="reference")
-            f1 = c.last.omega
-            yield from c.move(c.command(speed + plus), "perturbation", axis=j)
-            f2 = c.last.omega
+            cmd, part = c.step_command(speed, jac, shorten=False)
+            fixed = fixed + _fixation_effect(c, part)
+            yield from c.move(cmd, "perturbation", axis=j, note="reference")
+            if c.recovered:  # the trajectory lost sight of a landmark: slow down, start over
+                speed *= 0.5
+                continue
+            f1 = c.last.omega - fixed
+            cmd, part = c.step_command(speed + plus, jac, shorten=False)
+            fixed = fixed + _fixation_effect(c, part)
+            yield from c.move(cmd, "perturbation", axis=j)
+            if c.recovered:
+                speed *= 0.5
+                continue
+            f2 = c.last.omega - fixed
+            cmd, part = c.step_command(speed - plus, jac, shorten=False)
+            fixed = fixed + _fixation_effect(c, part)
 
             def update(meas: Measurement, col=col, j=j, delta=delta, f0=f0, f1=f1,
-                       f2=f2) -> int:
+                       f2=f2, fixed=fixed) -> int:
                 # where the unperturbed trajectory would have been at f2, by quadratic
                 # interpolation through the three points on it (t = 0, 1, 3)
-                expected = f1 + (meas.omega - f0) / 3.0
+                expected = f1 + (meas.omega - fixed - f0) / 3.0
                 jac[:, col] = (f2 - expected) / delta
                 known[col] = True
                 c.adapt(j, jac[:, col])
                 return j
 
-            yield from c.move(c.command(speed - plus), "perturbation", axis=j, update=update)
+            yield from c.move(cmd, "perturbation", axis=j, update=update)
+            if c.recovered:
+                speed *= 0.5
+                continue
             # Gauss-Seidel sweep over every axis with an estimate, after each axis' moves
             for upd in [i for i in range(k) if known[i]]:
                 lj = jac[rows, upd]
@@ -103,6 +122,13 @@ def perturbation(c: Controller) -> Iterator[Move]:
                     speed[upd] = float(np.clip(speed[upd], -lim, lim))
         sign = -sign
         c.end_cycle()
+
+
+def _fixation_effect(c: Controller, part: np.ndarray) -> np.ndarray:
+    """Predicted change of omega caused by a move's fixation part."""
+    if c.fixation_columns is None or not np.any(part):
+        return np.zeros(c.last.omega.size)
+    return c.fixation_columns @ part
 
 
 # The first sweep at a quarter of the perturbation size: measured median path ratio 1.26 ->

@@ -1,0 +1,29 @@
+# The paper's Figure 4: the Scorbot ER-VII, camera in the hand, one landmark contour about
+# 126 mm long, the camera starting about 450 mm from its target (direct path), fixation at
+# every step, Cartesian control (x, y, z mm, pitch, roll deg). Lengths in mm.
+name: fig4-cartesian
+seed: 0
+camera:
+  resolution: [640, 480]
+  focal_length: 800
+  field_of_view: bounded
+landmarks:
+  - preset: irregular
+    size: 126
+    position: [603.9, 0, 0]
+robot:
+  model: scorbot_er7
+  control: cartesian
+  camera_mount: {position: [0, 0, 60], rotation: [0, 0, 90]}
+target:
+  joints: [0, -72.12, 101.29, 35.83, 0]
+start:
+  joints: [3, -116, 53, 119.1, 25]
+features: contours
+servo:
+  method: broyden
+  perturbation: {translation: 2.0, rotation: 0.5}
+  step_limit: {translation: 10, rotation: 8.0}
+  fixation: true
+  max_moves: 1000
+  lost_grace: 3
