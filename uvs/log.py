@@ -75,6 +75,10 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     "uvs.Jacobian": _obj({"timestamp": _TIME, "move": _INT, "method": _STR, "rows": _INT,
                           "cols": _INT, "data": _ARR, "axes": {"type": "array", "items": _STR},
                           "updated_column": {"type": ["string", "null"]}}),
+    "uvs.Joints": _obj({"timestamp": _TIME, "move": _INT, "names": {"type": "array",
+                                                                    "items": _STR},
+                        "position": _ARR, "target": _ARR, "links": {"type": "array", "items": _ARR},
+                        "target_links": {"type": "array", "items": _ARR}, "clipped": _STR}),
     "uvs.Command": _obj({"timestamp": _TIME, "move": _INT, "kind": _STR, "command": _ARR,
                          "axes": {"type": "array", "items": _STR},
                          "axis": {"type": ["string", "null"]}, "step_limit": _ARR,
@@ -85,6 +89,7 @@ TOPICS = {
     "/tf": "foxglove.FrameTransform", "/log": "foxglove.Log", "/landmarks": "foxglove.SceneUpdate",
     "/servo/omega": "uvs.Omega", "/servo/jacobian": "uvs.Jacobian",
     "/servo/command": "uvs.Command", "/camera/target_points": "uvs.ImagePoints",
+    "/robot/joints": "uvs.Joints",
 }
 IMAGE_TOPICS = ("/camera/image", "/camera/target_image")
 LOG_LEVEL = {"info": 2, "warning": 3, "error": 4}
@@ -140,7 +145,8 @@ class RunLog:
     """Writes one run to an MCAP file; use as a context manager or call :meth:`close`."""
 
     def __init__(self, path: str | Path, spec_text: str, run_meta: dict[str, str],
-                 method: str, actuator_names: tuple[str, ...], omega_labels: list[str]):
+                 method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
+                 joint_names: tuple[str, ...] = (), links=None):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._stream = open(self.path, "wb")  # noqa: SIM115 - closed in close()
@@ -150,6 +156,8 @@ class RunLog:
                               chunk_size=8 * 1024 * 1024, enable_crcs=False)
         self._writer.start(profile="", library=f"uvs {run_meta.get('uvs_version', '')}")
         self.method, self.names, self.labels = method, actuator_names, omega_labels
+        # joint names and a function joints -> (L, 3) link origins, for robots with joints
+        self.joint_names, self.links = joint_names, links
         self._channels: dict[str, int] = {}
         schema_ids = {name: self._writer.register_schema(
             name, "jsonschema", json.dumps(schema).encode()) for name, schema in SCHEMAS.items()}
@@ -232,6 +240,16 @@ class RunLog:
             "timestamp": ts, "move": seq, "kind": move.kind, "command": _floats(move.command),
             "axes": list(self.names), "axis": None if move.axis is None else self.names[move.axis],
             "step_limit": _floats(move.step_limit), "note": move.note})
+        if move.joints is not None:
+            links = self.links(move.joints).tolist() if self.links else []
+            target_links = self.links(move.target_joints).tolist() \
+                if self.links and move.target_joints is not None else []
+            self._json("/robot/joints", seq, ns, {
+                "timestamp": ts, "move": seq, "names": list(self.joint_names),
+                "position": _floats(move.joints), "target": _floats(move.target_joints),
+                "links": links, "target_links": target_links, "clipped": move.robot_note})
+            if move.robot_note:
+                self.log("warning", f"move {seq}: {move.robot_note}", seq)
         self._since_flush += 1
         if self._since_flush >= FLUSH_EVERY:
             self._writer.flush()
@@ -273,6 +291,9 @@ class LogData:
     counts: dict[str, int] = field(default_factory=dict)
     logs: list[str] = field(default_factory=list)
     target_points: list[np.ndarray] = field(default_factory=list)
+    links: dict[int, np.ndarray] = field(default_factory=dict)  # move -> (L, 3) link origins
+    joint_names: list[str] = field(default_factory=list)
+    target_links: np.ndarray | None = None
 
 
 class NotMcap(UvsError):
@@ -358,7 +379,7 @@ def read_log(path: str | Path) -> LogData:
         elif topic == "/log":
             out.logs.append(payload["message"])
         elif topic in ("/camera/pose", "/camera/target_pose", "/servo/omega",
-                       "/servo/jacobian", "/servo/command"):
+                       "/servo/jacobian", "/servo/command", "/robot/joints"):
             per_move.setdefault(message.sequence, {})[topic] = payload
     for seq in sorted(per_move):
         rec = per_move[seq]
@@ -385,7 +406,18 @@ def read_log(path: str | Path) -> LogData:
             target2world=(_matrix(rec["/camera/target_pose"]["pose"])
                           if "/camera/target_pose" in rec else None),
             image=rec.get("image"),
-            points=tuple(np.array(p) for p in om.get("points", []))))
+            points=tuple(np.array(p) for p in om.get("points", [])),
+            joints=np.array(rec["/robot/joints"]["position"]) if "/robot/joints" in rec
+            else None,
+            target_joints=np.array(rec["/robot/joints"]["target"]) if "/robot/joints" in rec
+            else None,
+            robot_note=rec.get("/robot/joints", {}).get("clipped", "")))
+        if "/robot/joints" in rec:
+            out.links[seq] = np.array(rec["/robot/joints"]["links"])
+            tl = rec["/robot/joints"].get("target_links")
+            if tl:
+                out.target_links = np.array(tl)
+            out.joint_names = rec["/robot/joints"]["names"]
     return out
 
 

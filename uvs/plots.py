@@ -46,6 +46,20 @@ def trajectory(data: LogData, out: Path, fmt: str = "png") -> Path:
         if target is not None:
             ax.scatter(*target[:3, 3], marker="o", s=60, facecolors="none", edgecolors="k",
                        label="target")
+        # the arm as a stick drawing at target, start and final configurations (Fig. 4a-c)
+        if data.links:
+            first, last = min(data.links), max(data.links)
+            for key, colour, label in ((first, "tab:green", "arm at start"),
+                                       (last, "tab:red", "arm at final")):
+                pts = data.links[key]
+                ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color=colour, lw=2, ms=3,
+                        label=label)
+            if data.target_links is not None:
+                pts = data.target_links
+                ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--o", color="k", lw=1.5, ms=3,
+                        label="arm at target")
+            for i, m in enumerate(data.moves[1::max(len(data.moves) // 12, 1)]):
+                ax.text(*m.cam2world[:3, 3], str(m.move), fontsize=6)
         ax.legend(loc="upper left")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
@@ -125,5 +139,24 @@ def step_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
     return _save(fig, out, "step_limits", fmt)
 
 
+def joint_errors(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """Target joint angles minus those at each move (the paper's Figure 4e)."""
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    sel = [m for m in data.moves if m.joints is not None and m.target_joints is not None]
+    if sel:
+        err = np.array([m.target_joints - m.joints for m in sel])
+        for i, name in enumerate(data.joint_names or range(err.shape[1])):
+            ax.plot([m.move for m in sel], err[:, i], label=str(name), lw=1)
+        ax.legend()
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("move")
+    ax.set_ylabel("target - joint angle (deg)")
+    ax.set_title("joint angle errors")
+    return _save(fig, out, "joint_errors", fmt)
+
+
 def replay_figures(data: LogData, out: Path, fmt: str = "png") -> list[Path]:
-    return [f(data, out, fmt) for f in (trajectory, omega, contours, step_limits)]
+    figures = [trajectory, omega, contours, step_limits]
+    if any(m.joints is not None for m in data.moves):
+        figures.append(joint_errors)
+    return [f(data, out, fmt) for f in figures]

@@ -34,13 +34,14 @@ class Actuators:
     ``kinds`` is ``translation`` or ``rotation`` per actuator (which perturbation size and step
     limit of the spec applies); ``optical_axis`` the actuator that moves mainly along the optical
     axis, if the robot has one; ``fixation_axes`` the two actuators that move the image mainly
-    along x and y, used for fixation.
+    along x and y, used for fixation, or more candidates of which the controller picks the pair
+    whose measured image motion is best conditioned.
     """
 
     names: tuple[str, ...]
     kinds: tuple[str, ...]
     optical_axis: int | None = None
-    fixation_axes: tuple[int, int] | None = None
+    fixation_axes: tuple[int, ...] | None = None  # two, or candidates to choose a pair from
 
     @property
     def count(self) -> int:

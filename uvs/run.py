@@ -64,6 +64,7 @@ class Run:
         self.robot: FreeFlyer | ScorbotER7
         if spec.robot.model == "scorbot_er7":
             joints = spec.joints("start") if start_joints is None else start_joints
+            assert joints is not None
             self.robot = ScorbotER7(joints, spec.robot.control, spec.robot.flange2camera())
         else:
             self.robot = FreeFlyer(spec.cam2world("start") if start2world is None

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+
+import numpy as np
 from pathlib import Path
 
 from uvs import __version__
 from uvs.features import labels
 from uvs.log import RunLog, utc_stamp
 from uvs.records import Move
+from uvs.robots.scorbot import JOINT_NAMES, ScorbotER7, link_frames
 from uvs.run import Run, RunResult
 from uvs.spec import Spec
 
@@ -39,8 +42,16 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             "method": spec.servo.method, "robot": spec.robot.model,
             "command_line": command_line,
             "wall_clock_start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    joint_names, links = (), None
+    if isinstance(run.robot, ScorbotER7):
+        joint_names = JOINT_NAMES
+        mount = run.robot.flange2camera
+
+        def links(joints):  # link origins, then the camera, for the stick drawing
+            frames = link_frames(joints)
+            return np.array([f[:3, 3] for f in frames] + [(frames[-1] @ mount)[:3, 3]])
     log = RunLog(path, spec_text, meta, spec.servo.method, run.robot.actuators.names,
-                 labels(len(spec.landmarks)))
+                 labels(len(spec.landmarks)), joint_names, links)
     result: RunResult | None = None
     try:
         scene = run.scene

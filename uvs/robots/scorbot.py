@@ -131,18 +131,19 @@ class ScorbotER7:
                  flange2camera: np.ndarray | None = None, base2world: np.ndarray | None = None):
         self.joints = np.asarray(joints_deg, float).copy()
         self.control = control
-        self.flange2camera = transform(euler_to_matrix([0, 0, 90]), [0, 0, 60]) \
+        self.flange2camera = transform(euler_to_matrix([0, 0, 90]), np.array([0.0, 0, 60])) \
             if flange2camera is None else flange2camera
         self.base2world = np.eye(4) if base2world is None else base2world
         self.last_clip = Clip()
         names = JOINT_NAMES if control == "joint" else CARTESIAN_NAMES
-        kinds = ("rotation",) * 5 if control == "joint" else ("translation",) * 3 + ("rotation",) * 2
+        kinds = ("rotation",) * 5 if control == "joint" \
+            else ("translation",) * 3 + ("rotation",) * 2
         # Fixation candidates, of which the controller picks the best-conditioned pair from
         # measured image motion: base, wrist pitch, wrist roll under joint control (the paper
         # uses pitch and roll; roll moves the fixation point only when the camera is off the
         # roll axis); every Cartesian axis under Cartesian control. No actuator moves the
         # camera along its optical axis.
-        fix = (0, 3, 4) if control == "joint" else (0, 1, 2, 3, 4)
+        fix: tuple[int, ...] = (0, 3, 4) if control == "joint" else (0, 1, 2, 3, 4)
         self.actuators = Actuators(names=names, kinds=kinds, optical_axis=None,
                                    fixation_axes=fix)
 
