@@ -35,6 +35,32 @@ def main() -> None:
     """uvs: uncalibrated visual servoing experiments (Spratling & Cipolla)."""
 
 
+def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
+    """Redraw a quiver figure from a field log alone."""
+    import numpy as np
+
+    from uvs.plots import quiver_figure
+    from uvs.quiver import FieldSpec, Sample, assemble
+    from uvs.spec import parse_spec
+
+    spec = parse_spec(field.spec_text, "spec.yaml")
+    meta = field.meta
+    fs = FieldSpec(_floats(meta["depths"]), int(meta["grid"]), float(meta["extent"]),
+                   meta["orientation"])
+    samples = [Sample(tuple(d["index"]), d["cam2world"], np.array(d["omega"]),
+                      np.array(d["jacobian"]).reshape(d["rows"], d["cols"]),
+                      np.array(d["movement"])) for d in field.samples]
+    result = assemble(spec, fs, samples)
+    click.echo(f"field: {meta.get('spec_name')} ({len(samples)} grid poses, "
+               f"{meta.get('projection')})")
+    for z, share in zip(fs.depths, result.away_fraction(), strict=True):
+        click.echo(f"z = {z:g}: {100 * share:.1f}% command a movement away from the target")
+    target = Path(out_dir) if out_dir else Path(log).with_name(Path(log).stem + "-figures")
+    path = quiver_figure(result.positions, result.movement, result.away, fs.depths,
+                         result.target, result.ambiguous, target / f"quiver.{fmt}")
+    click.echo(f"figure: {path}")
+
+
 def _sigterm_as_interrupt() -> None:
     import signal
 
@@ -89,9 +115,13 @@ def run(spec: str, log_path: str | None, no_log: bool) -> None:
 def replay(log: str, out_dir: str | None, fmt: str, verify: bool,
            repair_to: str | None) -> None:
     """Summarise a run log and regenerate its figures from the log alone."""
-    from uvs.log import NotMcap, read_log, repair
+    from uvs.log import NotMcap, read_field, read_log, repair
 
     try:
+        field = read_field(log)
+        if field is not None:
+            _replay_field(field, log, out_dir, fmt)
+            return
         data = read_log(log)
     except NotMcap as exc:
         raise BadInput(str(exc)) from None
@@ -132,6 +162,80 @@ def validate(spec: str) -> None:
         click.echo(f"warning: {spec}: {warning}", err=True)
     click.echo(f"{spec}: ok ({loaded.name}, {len(loaded.landmarks)} landmark(s), "
                f"{loaded.robot.model}, {loaded.servo.method})")
+
+
+def _floats(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise click.BadParameter(f"expected numbers separated by commas, got {text!r}") from None
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--depths", default="-5,-10,-15", show_default=True,
+              help="Camera z of each panel, comma-separated.")
+@click.option("--grid", type=click.IntRange(2, 201), default=21, show_default=True,
+              help="Grid positions per side.")
+@click.option("--extent", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, help="The grid spans +-extent around the target in x and y.")
+@click.option("--orientation", type=click.Choice(["fixate", "target"]), default="fixate",
+              show_default=True, help="Camera orientation at each grid position.")
+@click.option("--projection", type=click.Choice(["perspective", "weak_perspective"]),
+              default=None, help="Override the spec's projection.")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
+              help="Figure file (.png, .svg, .pdf); default <name>-quiver.png in log.dir.")
+@click.option("--data", "data_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the field as .csv or .npz.")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False), default=None,
+              help="Record the field to an MCAP log that `uvs replay` redraws.")
+@click.option("--linear", is_flag=True, help="Arrow length proportional to |movement|.")
+@click.option("--jobs", type=click.IntRange(1, 64), default=2, show_default=True,
+              help="Processes to compute the field with.")
+def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
+           projection: str | None, out_path: str | None, data_path: str | None,
+           log_path: str | None, linear: bool, jobs: int) -> None:
+    """Draw the movement field of the full estimated Jacobian (the paper's Figure 6)."""
+    from uvs.plots import quiver_figure
+    from uvs.quiver import FieldSpec, compute_field, save_data
+
+    loaded, text = _load(spec)
+    if loaded.robot.model != "free_flyer":
+        raise BadInput(f"{spec}: robot.model: quiver places a free-flying camera on the grid "
+                       f"(got {loaded.robot.model})")
+    field = FieldSpec(_floats(depths), grid, extent, orientation)
+    total = len(field.depths) * grid * grid
+    keep = log_path is not None and loaded.features == "contours"
+    with click.progressbar(length=total, label="field", file=sys.stderr,
+                           hidden=not sys.stderr.isatty()) as bar:
+        result, samples = compute_field(loaded, field, projection, jobs, keep, bar.update)
+    fractions = result.away_fraction()
+    for z, share in zip(field.depths, fractions, strict=True):
+        click.echo(f"z = {z:g}: {100 * share:.1f}% of {grid * grid} positions command a "
+                   f"movement away from the target")
+    for i, amb in enumerate(result.ambiguous):
+        click.echo(f"landmark {i}: weak-perspective ambiguous viewpoint at "
+                   f"({amb[0]:.2f}, {amb[1]:.2f}, {amb[2]:.2f})")
+    path = Path(out_path) if out_path else Path(loaded.log.dir) / f"{loaded.name}-quiver.png"
+    quiver_figure(result.positions, result.movement, result.away, field.depths,
+                  result.target, result.ambiguous, path, log_scale=not linear)
+    click.echo(f"figure: {path}")
+    if data_path:
+        save_data(result, data_path)
+        click.echo(f"data: {data_path}")
+    if log_path:
+        from uvs.log import FieldLog
+
+        meta = {"uvs_version": __version__, "spec_name": loaded.name,
+                "depths": ",".join(f"{z:g}" for z in field.depths), "grid": str(grid),
+                "extent": f"{extent:g}", "orientation": orientation,
+                "projection": projection or loaded.camera.projection,
+                "command_line": " ".join(sys.argv)}
+        log = FieldLog(log_path, text, meta)
+        for s in sorted(samples, key=lambda s: s.index):
+            log.write(s.index, s.cam2world, s.omega, s.jacobian, s.movement, s.image)
+        log.close()
+        click.echo(f"log: {log_path}")
 
 
 @main.command()

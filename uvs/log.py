@@ -273,6 +273,75 @@ class RunLog:
         self.closed = True
 
 
+class FieldLog:
+    """A movement field (``uvs quiver --log``) recorded like a run: one message per grid pose
+    on ``/field/sample`` (omega, estimated Jacobian, commanded movement, ground-truth pose),
+    ``/camera/image`` for contour features, the spec attached, metadata ``uvs.field``."""
+
+    def __init__(self, path: str | Path, spec_text: str, meta: dict[str, str]):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._stream = open(self.path, "wb")  # noqa: SIM115 - closed in close()
+        self._writer = Writer(self._stream, compression=CompressionType.ZSTD, enable_crcs=False)
+        self._writer.start(profile="", library=f"uvs {meta.get('uvs_version', '')}")
+        schema = self._writer.register_schema("uvs.FieldSample", "jsonschema", json.dumps(
+            _obj({"index": {"type": "array", "items": _INT}, "pose": _POSE, "omega": _ARR,
+                  "jacobian": _ARR, "rows": _INT, "cols": _INT, "movement": _ARR})).encode())
+        self._sample = self._writer.register_channel("/field/sample", "json", schema)
+        image_schema = self._writer.register_schema(
+            "foxglove.RawImage", "protobuf",
+            build_file_descriptor_set(RawImage).SerializeToString())
+        self._image = self._writer.register_channel("/camera/image", "protobuf", image_schema)
+        self._writer.add_metadata("uvs.field", meta)
+        self._writer.add_attachment(0, 0, "spec.yaml", "application/yaml",
+                                    spec_text.encode("utf-8"))
+        self._seq = 0
+
+    def write(self, index, cam2world: np.ndarray, omega: np.ndarray, jacobian: np.ndarray,
+              movement: np.ndarray, image: np.ndarray | None = None) -> None:
+        self._seq += 1
+        ns = self._seq * SIM_STEP_NS
+        payload = {"index": [int(i) for i in index], "pose": _pose(cam2world),
+                   "omega": _floats(omega), "jacobian": _floats(jacobian),
+                   "rows": int(jacobian.shape[0]), "cols": int(jacobian.shape[1]),
+                   "movement": _floats(movement)}
+        self._writer.add_message(self._sample, ns, json.dumps(payload).encode(), ns,
+                                 sequence=self._seq)
+        if image is not None:
+            msg = RawImage(frame_id="camera", width=image.shape[1], height=image.shape[0],
+                           encoding="mono8", step=image.shape[1], data=image.tobytes())
+            msg.timestamp.FromNanoseconds(ns)
+            self._writer.add_message(self._image, ns, msg.SerializeToString(), ns,
+                                     sequence=self._seq)
+
+    def close(self) -> None:
+        self._writer.finish()
+        self._stream.close()
+
+
+@dataclass
+class FieldData:
+    meta: dict[str, str]
+    spec_text: str
+    samples: list[dict[str, Any]]
+
+
+def read_field(path: str | Path) -> FieldData | None:
+    """The field recorded by :class:`FieldLog`, or None if ``path`` is a run log."""
+    msgs, _truncated, atts, meta = _raw_records(Path(path))
+    info = next((dict(m.metadata) for m in meta if m.name == "uvs.field"), None)
+    if info is None:
+        return None
+    spec_text = next((a.data.decode("utf-8") for a in atts if a.name == "spec.yaml"), "")
+    samples = []
+    for _schema, channel, message in msgs:
+        if channel.topic == "/field/sample":
+            d = json.loads(message.data)
+            d["cam2world"] = _matrix(d["pose"])
+            samples.append(d)
+    return FieldData(info, spec_text, samples)
+
+
 # -- reading ------------------------------------------------------------------------------
 @dataclass
 class LogData:

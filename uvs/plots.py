@@ -58,8 +58,9 @@ def trajectory(data: LogData, out: Path, fmt: str = "png") -> Path:
                 pts = data.target_links
                 ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--o", color="k", lw=1.5, ms=3,
                         label="arm at target")
-            for i, m in enumerate(data.moves[1::max(len(data.moves) // 12, 1)]):
-                ax.text(*m.cam2world[:3, 3], str(m.move), fontsize=6)
+            for m in data.moves[1::max(len(data.moves) // 12, 1)]:
+                if m.cam2world is not None:
+                    ax.text(*m.cam2world[:3, 3], str(m.move), fontsize=6)
         ax.legend(loc="upper left")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
@@ -144,7 +145,7 @@ def joint_errors(data: LogData, out: Path, fmt: str = "png") -> Path:
     fig, ax = plt.subplots(figsize=FIGSIZE)
     sel = [m for m in data.moves if m.joints is not None and m.target_joints is not None]
     if sel:
-        err = np.array([m.target_joints - m.joints for m in sel])
+        err = np.array([np.asarray(m.target_joints) - np.asarray(m.joints) for m in sel])
         for i, name in enumerate(data.joint_names or range(err.shape[1])):
             ax.plot([m.move for m in sel], err[:, i], label=str(name), lw=1)
         ax.legend()
@@ -160,3 +161,51 @@ def replay_figures(data: LogData, out: Path, fmt: str = "png") -> list[Path]:
     if any(m.joints is not None for m in data.moves):
         figures.append(joint_errors)
     return [f(data, out, fmt) for f in figures]
+
+
+def quiver_figure(positions: np.ndarray, movement: np.ndarray, away: np.ndarray,
+                  depths: tuple[float, ...] | np.ndarray, target: np.ndarray,
+                  ambiguous: np.ndarray, path: Path, log_scale: bool = True) -> Path:
+    """The x, y components of the commanded movement, one panel per depth (Figure 6).
+
+    Arrows away from the target are red. With ``log_scale`` an arrow's length grows with
+    log(1 + |m| / median |m|), so small and huge movements both show; lengths are capped at
+    1.5 grid spacings; directions are exact.
+    """
+    n = len(depths)
+    fig, axes = plt.subplots(1, n, figsize=(5.0 * n, 5.2), squeeze=False)
+    mxy = movement[..., :2]
+    mag = np.linalg.norm(mxy, axis=-1)
+    finite = np.isfinite(mag) & (mag > 0)
+    ref = float(np.median(mag[finite])) if finite.any() else 1.0
+    spacing = float(np.ptp(positions[0, :, :, 0])) / max(positions.shape[2] - 1, 1)
+    # lengths scaled so that the 90th percentile is 0.9 grid spacings, capped at 1.5 spacings
+    length = np.log1p(mag / ref) if log_scale else mag.copy()
+    top = float(np.percentile(length[finite], 90)) if finite.any() else 1.0
+    length = np.minimum(length * 0.9 * spacing / max(top, 1e-12), 1.5 * spacing)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        uv = mxy / mag[..., None] * length[..., None]
+    for d, ax in enumerate(axes[0]):
+        p = positions[d]
+        good, bad = ~away[d], away[d]
+        for sel, colour in ((good, "tab:blue"), (bad, "tab:red")):
+            ax.quiver(p[..., 0][sel], p[..., 1][sel], uv[d][..., 0][sel], uv[d][..., 1][sel],
+                      color=colour, angles="xy", scale_units="xy", scale=1.0, width=0.004)
+        ax.scatter(p[..., 0], p[..., 1], marker="*", s=4, color="0.5")
+        ax.scatter([target[0]], [target[1]], marker="o", s=80, facecolors="none",
+                   edgecolors="k", label="target")
+        for i, amb in enumerate(ambiguous):
+            ax.scatter([amb[0]], [amb[1]], marker="x", s=80, color="tab:purple",
+                       label=f"ambiguous viewpoint L{i} (z = {amb[2]:.1f})")
+        share = bad[np.isfinite(mag[d])].mean() if np.isfinite(mag[d]).any() else 0.0
+        ax.set_title(f"z = {depths[d]:g}: {100 * share:.1f}% move away")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+    axes[0][0].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fmt = path.suffix.lstrip(".") or "png"
+    fig.savefig(path, dpi=DPI, format=fmt)
+    plt.close(fig)
+    return path

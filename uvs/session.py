@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
 
 from uvs import __version__
 from uvs.features import labels
@@ -42,7 +42,8 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             "method": spec.servo.method, "robot": spec.robot.model,
             "command_line": command_line,
             "wall_clock_start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-    joint_names, links = (), None
+    joint_names: tuple[str, ...] = ()
+    links = None
     if isinstance(run.robot, ScorbotER7):
         joint_names = JOINT_NAMES
         mount = run.robot.flange2camera
