@@ -26,5 +26,6 @@ servo:
   step_limit: {translation: 1.0, rotation: 10.0}
   tolerance: 1.0e-3
   max_moves: 3000
+  lost_grace: 2
 log:
   dir: logs

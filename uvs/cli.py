@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import click
@@ -61,16 +62,22 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
     click.echo(f"figure: {path}")
 
 
-def _sigterm_as_interrupt() -> None:
+def _stop_on_signals() -> Callable[[], bool]:
+    """SIGINT and SIGTERM set a flag that the run checks between moves (a signal raised in
+    the middle of writing a record would leave a corrupt one)."""
     import signal
 
-    def handler(signum, frame):  # noqa: ARG001
-        raise KeyboardInterrupt
+    flag = {"stop": False}
 
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread (e.g. inside a test runner's thread)
-        pass
+    def handler(signum, frame):  # noqa: ARG001
+        flag["stop"] = True
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, handler)
+        except ValueError:  # not the main thread (e.g. inside a test runner's thread)
+            pass
+    return lambda: flag["stop"]
 
 
 @main.command()
@@ -90,8 +97,8 @@ def run(spec: str, log_path: str | None, no_log: bool) -> None:
             path = None
         else:
             path = Path(log_path) if log_path else default_log_path(loaded)
-            _sigterm_as_interrupt()
-            result = logged_run(loaded, text, path, " ".join(sys.argv))
+            result = logged_run(loaded, text, path, " ".join(sys.argv),
+                                stop_requested=_stop_on_signals())
     except UvsError as exc:
         raise click.ClickException(str(exc)) from None
     click.echo(f"{loaded.name}: {loaded.servo.method}")

@@ -31,11 +31,13 @@ def result_metadata(result: RunResult) -> dict[str, str]:
 
 
 def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
-               on_move: Callable[[Move], None] | None = None) -> RunResult:
+               on_move: Callable[[Move], None] | None = None,
+               stop_requested: Callable[[], bool] | None = None) -> RunResult:
     """Run ``spec`` writing every move to ``path``.
 
-    Ctrl-C (KeyboardInterrupt, which the CLI also raises on SIGTERM) ends the run with status
-    ``interrupted`` and a finished, readable file.
+    ``stop_requested`` is asked after every move (the CLI answers it from SIGINT and SIGTERM,
+    so a signal never lands in the middle of writing a record); a KeyboardInterrupt is
+    handled too. Either ends the run with status ``interrupted`` and a finished, readable file.
     """
     run = Run(spec, render=True)
     meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
@@ -64,7 +66,9 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             log.write(move)
             if on_move is not None:
                 on_move(move)
-        result = run.result
+            if stop_requested is not None and stop_requested():
+                break
+        result = run.result if run.result is not None else run.interrupt()
     except KeyboardInterrupt:
         result = run.interrupt()
     finally:

@@ -168,7 +168,7 @@ class ServoSpec(Strict):
     fixation_tolerance: Positive = 0.003
     lost_grace: Annotated[int, Field(ge=0)] = 0
     noise_samples: Annotated[int, Field(ge=1)] = 3
-    settle_moves: Annotated[int, Field(ge=0)] = 30
+    settle_moves: Annotated[int, Field(ge=0)] = 45
     gain: Annotated[float, Field(gt=0, le=2)] = 1.0
     excitation: Annotated[float, Field(ge=0)] = 0.3
     min_perturbation: Annotated[float, Field(gt=0, le=1)] = 0.05
