@@ -30,7 +30,8 @@ def main() -> None:
             field, _ = compute_field(s, FieldSpec(), jobs=args.jobs)
             times.append(time.perf_counter() - t0)
             fractions = field.away_fraction()
-        print(f"{features:9} 3 x 21 x 21, --jobs {args.jobs}: median {statistics.median(times):.2f} s "
+        med = statistics.median(times)
+        print(f"{features:9} 3 x 21 x 21, --jobs {args.jobs}: median {med:.2f} s "
               f"of {args.repeats} (min {min(times):.2f}); away per depth "
               f"{', '.join(f'{100 * f:.1f}%' for f in fractions)}")
 

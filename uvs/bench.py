@@ -1,31 +1,50 @@
-"""Monte-Carlo comparison of servo methods from the same seeded start poses (pure computation)."""
+"""Monte-Carlo comparison of servo methods from the same seeded start poses (pure computation).
+
+A bench is a list of :class:`Job` (method, noise, start index, start pose); :func:`run_job`
+runs one and returns a :class:`Trial`. Jobs carry everything they need (the spec as JSON), so
+any executor (a loop, local processes, a Dask cluster) gives identical results.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from uvs.camera import depths
-from uvs.geometry import look_at
-from uvs.run import run_spec
+from uvs.geometry import look_at, position_error, rotation_angle_deg
+from uvs.run import Run, run_spec
 from uvs.spec import Spec
 
+METHODS = ("perturbation", "calibration", "broyden", "ibvs")
 
-def random_starts(spec: Spec, count: int, box: float = 4.0, aim: float = 0.5,
-                  roll: float = 10.0, rng: int | None = 0) -> list[np.ndarray]:
+
+def random_starts(spec: Spec, count: int, box: float | None = None, aim: float | None = None,
+                  roll: float | None = None, rng: int | None = 0) -> list[np.ndarray]:
     """``count`` start poses ``cam2world`` around the spec's target position.
 
-    Positions uniform within +-``box`` on each axis of the target's; the camera looks at the
-    landmarks' centroid displaced by up to +-``aim`` per axis, rolled by up to +-``roll`` degrees;
-    poses with a landmark behind the camera are redrawn.
+    From ``bench.start_region``: positions uniform in a box (+-half_size per axis) or a shell
+    (distance in ``radius``) around the target; the camera looks at the landmarks' centroid
+    displaced by up to +-``aim`` per axis, rolled by up to +-``roll`` degrees; poses with a
+    landmark behind the camera or (bounded field of view) outside the image are redrawn.
+    ``box``, ``aim`` and ``roll`` override the spec.
     """
+    region = spec.bench.start_region
+    aim = region.aim if aim is None else aim
+    roll = region.roll if roll is None else roll
     gen = np.random.default_rng(rng)
-    centre = np.mean([lm.world_vertices().mean(axis=0) for lm in spec.landmark_objects()], axis=0)
-    target = np.asarray(spec.target.position, float)
+    landmarks = spec.landmark_objects()
+    centre = np.mean([lm.world_vertices().mean(axis=0) for lm in landmarks], axis=0)
+    target = spec.cam2world("target")[:3, 3]
+    intr = spec.intrinsics()
     out: list[np.ndarray] = []
     while len(out) < count:
-        pos = target + gen.uniform(-box, box, 3)
+        if region.kind == "shell" and box is None:
+            d = gen.normal(size=3)
+            pos = target + d / np.linalg.norm(d) * gen.uniform(*region.radius)
+        else:
+            half = region.half_size if box is None else box
+            pos = target + gen.uniform(-half, half, 3)
         aim_at = centre + gen.uniform(-aim, aim, 3)
         if np.linalg.norm(aim_at - pos) < 1e-6:
             continue
@@ -33,8 +52,15 @@ def random_starts(spec: Spec, count: int, box: float = 4.0, aim: float = 0.5,
         angle = np.radians(gen.uniform(-roll, roll))
         c, s = np.cos(angle), np.sin(angle)
         pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-        if all(np.all(depths(lm.world_vertices(), pose) > 0) for lm in spec.landmark_objects()):
-            out.append(pose)
+        if not all(np.all(depths(lm.world_vertices(), pose) > 0) for lm in landmarks):
+            continue
+        if spec.camera.field_of_view == "bounded":
+            from uvs.camera import project
+
+            uv = np.vstack([project(lm.world_vertices(), pose, intr) for lm in landmarks])
+            if np.any(uv < 0) or np.any(uv > [intr.width - 1, intr.height - 1]):
+                continue
+        out.append(pose)
     return out
 
 
@@ -49,6 +75,24 @@ class Trial:
     path_ratio: float
     position_error: float
     orientation_error: float
+    steady_position_error: float = float("nan")  # moving targets: median over the last moves
+    steady_orientation_error: float = float("nan")
+
+    def row(self) -> dict:
+        d = asdict(self)
+        d["success"] = int(self.success)
+        return d
+
+
+@dataclass(frozen=True)
+class Job:
+    spec_json: str
+    method: str
+    noise: float
+    start: int
+    start2world: tuple[tuple[float, ...], ...]
+    position_tol: float = 0.01
+    moving: bool = False
 
 
 def with_method(spec: Spec, method: str, **servo) -> Spec:
@@ -59,22 +103,79 @@ def with_method(spec: Spec, method: str, **servo) -> Spec:
 
 def trial(spec: Spec, method: str, index: int, start: np.ndarray, noise: float = 0.0,
           position_tol: float = 0.01) -> Trial:
-    result = run_spec(with_method(spec, method), start2world=start, pixel_noise=noise)
-    return Trial(method, noise, index, result.outcome.status,
-                 result.success(position_tol), result.outcome.moves, result.path_ratio,
+    return run_job(Job(spec.model_dump_json(), method, noise, index,
+                       tuple(map(tuple, start)), position_tol))
+
+
+def run_job(job: Job) -> Trial:
+    """Run one bench job (any executor calls this)."""
+    spec = Spec.model_validate_json(job.spec_json)
+    start = np.array(job.start2world)
+    if job.moving:
+        return _moving(spec, job, start)
+    if job.method == "ibvs":
+        from uvs.ibvs import run_baseline
+
+        result = run_baseline(spec, start, job.noise)
+    else:
+        result = run_spec(with_method(spec, job.method), start2world=start,
+                          pixel_noise=job.noise)
+    return Trial(job.method, job.noise, job.start, result.outcome.status,
+                 result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error)
+
+
+def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
+    """Track a moving target for ``bench.moving_moves`` moves; the steady-state error is the
+    median over the last ``bench.steady_moves``."""
+    b = spec.bench
+    servo = {"tolerance": 1e-12, "max_moves": b.moving_moves,
+             "divergence": spec.servo.divergence.model_copy(update={"cycles": 10**6})}
+    errors: list[tuple[float, float]] = []
+    if job.method == "ibvs":
+        from uvs.ibvs import run_baseline
+
+        result = run_baseline(spec.model_copy(update={"servo": spec.servo.model_copy(
+            update=servo)}), start, job.noise, on_pose=lambda c, t: errors.append(
+                (position_error(c, t), rotation_angle_deg(c, t))))
+    else:
+        run = Run(with_method(spec, job.method, **servo), render=False, start2world=start,
+                  pixel_noise=job.noise)
+        for move in run.moves():
+            assert move.cam2world is not None and move.target2world is not None
+            errors.append((position_error(move.cam2world, move.target2world),
+                           rotation_angle_deg(move.cam2world, move.target2world)))
+        assert run.result is not None
+        result = run.result
+    tail = np.array(errors[-b.steady_moves:]) if errors else np.full((1, 2), np.nan)
+    return Trial(job.method, job.noise, job.start, result.outcome.status,
+                 bool(result.outcome.status in ("max_moves", "converged")),
+                 result.outcome.moves, result.path_ratio, result.position_error,
+                 result.orientation_error, float(np.median(tail[:, 0])),
+                 float(np.median(tail[:, 1])))
+
+
+def make_jobs(spec: Spec, methods: list[str], noises: list[float], starts: int,
+              moving: bool = False) -> list[Job]:
+    poses = random_starts(spec, starts, rng=spec.seed)
+    payload = spec.model_dump_json()
+    return [Job(payload, m, n, i, tuple(map(tuple, p)), 0.01 if n == 0 else 0.02, moving)
+            for n in noises for m in methods for i, p in enumerate(poses)]
 
 
 def summarise(trials: list[Trial]) -> dict[str, float]:
     ok = [t for t in trials if t.success]
+    n = max(len(trials), 1)
     return {
         "runs": len(trials),
-        "success": len(ok) / max(len(trials), 1),
+        "success": len(ok) / n,
         "median_moves": float(np.median([t.moves for t in trials])),
         "p90_moves": float(np.percentile([t.moves for t in trials], 90)),
         "median_path_ratio": float(np.median([t.path_ratio for t in trials])),
         "median_position_error": float(np.median([t.position_error for t in trials])),
         "median_orientation_error": float(np.median([t.orientation_error for t in trials])),
-        "diverged_or_lost": sum(t.status in ("diverged", "lost") for t in trials)
-        / max(len(trials), 1),
+        "diverged_or_lost": sum(t.status in ("diverged", "lost") for t in trials) / n,
+        "steady_position_error": float(np.median([t.steady_position_error for t in trials])),
+        "steady_orientation_error": float(np.median([t.steady_orientation_error
+                                                     for t in trials])),
     }

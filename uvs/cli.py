@@ -246,6 +246,58 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
 
 
 @main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
+@click.option("--starts", type=click.IntRange(1), default=200, show_default=True,
+              help="Seeded start poses from the spec's bench.start_region.")
+@click.option("--methods", default="perturbation,calibration,broyden,ibvs", show_default=True,
+              help="Comma-separated; ibvs is the calibrated baseline (true depths).")
+@click.option("--noise", default="0,0.5,1", show_default=True,
+              help="Pixel noise levels, comma-separated.")
+@click.option("--moving", is_flag=True,
+              help="Track the spec's target_motion and report steady-state errors.")
+@click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True,
+              help="Local processes.")
+@click.option("--scheduler", default=None,
+              help="Dask scheduler address (tcp://...) or 'local' for a LocalCluster; needs "
+                   "pip install uvs[cluster].")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Folder for results.csv, summary.md and plots (default: log.dir/bench-<name>).")
+def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: int,
+          scheduler: str | None, out_dir: str | None) -> None:
+    """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
+    from uvs.bench import METHODS, make_jobs
+    from uvs.executors import run_jobs
+    from uvs.plots import bench_figures
+    from uvs.report import table, write_csv
+
+    loaded, _text = _load(spec)
+    names = [m.strip() for m in methods.split(",") if m.strip()]
+    bad = [m for m in names if m not in METHODS]
+    if bad:
+        raise BadInput(f"--methods: unknown method {bad[0]!r}; choose from {', '.join(METHODS)}")
+    if loaded.robot.model != "free_flyer" and "ibvs" in names:
+        raise BadInput(f"{spec}: robot.model: the ibvs baseline drives the free flyer only")
+    if moving and loaded.target_motion is None:
+        raise BadInput(f"{spec}: target_motion: --moving needs a target_motion in the spec")
+    work = make_jobs(loaded, names, list(_floats(noise)), starts, moving)
+    with click.progressbar(length=len(work), label="bench", file=sys.stderr,
+                           hidden=not sys.stderr.isatty()) as bar:
+        trials = run_jobs(work, jobs=jobs, scheduler=scheduler, progress=bar.update)
+    click.echo(table(trials, moving))
+    out = Path(out_dir) if out_dir else Path(loaded.log.dir) / f"bench-{loaded.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(trials, out / "results.csv")
+    (out / "summary.md").write_text(
+        f"# uvs bench: {loaded.name}\n\n{starts} starts; success within 1% of the "
+        f"start-target distance noise-free (2% with noise) and 1 degree; ibvs is the "
+        f"calibrated baseline (true depths).\n\n{table(trials, moving, markdown=True)}\n",
+        encoding="utf-8")
+    for path in bench_figures(trials, out):
+        click.echo(f"figure: {path}")
+    click.echo(f"results: {out / 'results.csv'}, {out / 'summary.md'}")
+
+
+@main.command()
 def schema() -> None:
     """Print the JSON Schema of experiment specs (for editors)."""
     from uvs.spec import Spec

@@ -209,3 +209,36 @@ def quiver_figure(positions: np.ndarray, movement: np.ndarray, away: np.ndarray,
     fig.savefig(path, dpi=DPI, format=fmt)
     plt.close(fig)
     return path
+
+
+def bench_figures(trials, out: Path, fmt: str = "png") -> list[Path]:
+    """Success against noise, the distribution of moves, and path ratios, per method."""
+    from uvs.report import groups
+
+    by = groups(trials)
+    methods = sorted({m for m, _ in by})
+    noises = sorted({n for _, n in by})
+    paths = []
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    for m in methods:
+        rates = [100 * float(np.mean([float(t.success) for t in by[(m, n)]]))
+                 if (m, n) in by else np.nan for n in noises]
+        ax.plot(noises, rates, "-o", label=m)
+    ax.set_xlabel("pixel noise (px)")
+    ax.set_ylabel("success (%)")
+    ax.set_ylim(-5, 105)
+    ax.legend()
+    ax.set_title("success against noise")
+    paths.append(_save(fig, out, "success_vs_noise", fmt))
+    for key, name, label in (("moves", "moves", "moves"),
+                             ("path_ratio", "path_ratios", "path length / straight distance")):
+        fig, ax = plt.subplots(figsize=FIGSIZE)
+        data = [[getattr(t, key) for t in by[(m, noises[0])]] for m in methods
+                if (m, noises[0]) in by]
+        ax.boxplot(data, tick_labels=[m for m in methods if (m, noises[0]) in by])
+        ax.set_ylabel(label)
+        ax.set_title(f"{label} at noise {noises[0]:g} px")
+        if key == "moves":
+            ax.set_yscale("log")
+        paths.append(_save(fig, out, name, fmt))
+    return paths

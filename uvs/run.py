@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.geometry import position_error, rotation_angle_deg
+from uvs.geometry import motion, position_error, rotation_angle_deg, transform
 from uvs.records import Move, Outcome
 from uvs.robots.free_flyer import FreeFlyer
 from uvs.robots.scorbot import ScorbotER7
@@ -78,13 +78,23 @@ class Run:
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
             if spec.servo.fixation_mode == "computed" else None
+        self.world_motion = _world_motion(spec, self.scene)
         self.controller = Controller(
             measure=lambda: self.scene.measure(self.robot.cam2world),
-            actuate=self.robot.actuate,
+            actuate=self._actuate,
             actuators=self.robot.actuators, config=spec.servo_config(),
             calibrated_camera=calibrated)
         self.path_length = 0.0
         self.result: RunResult | None = None
+
+    def _actuate(self, command: np.ndarray) -> object:
+        """The robot moves; with a moving target the landmarks (and the target pose, which is
+        defined relative to them) move on by one move's worth."""
+        out = self.robot.actuate(command)
+        if self.world_motion is not None:
+            self.scene.move_landmarks(self.world_motion)
+            self.target2world = self.world_motion @ self.target2world
+        return out
 
     def moves(self) -> Iterator[Move]:
         last = self.robot.cam2world[:3, 3].copy()
@@ -122,6 +132,17 @@ class Run:
                          rotation_angle_deg(self.robot.cam2world, self.target2world),
                          position_error(self.start2world, self.target2world),
                          self.path_length)
+
+
+def _world_motion(spec: Spec, scene: Scene) -> np.ndarray | None:
+    """(4, 4) motion of the landmarks per move: rotation about their centroid, then shift."""
+    tm = spec.target_motion
+    if tm is None or not (np.any(tm.velocity) or np.any(tm.angular_velocity)):
+        return None
+    centre = np.mean([lm.world_vertices().mean(axis=0) for lm in scene.landmarks], axis=0)
+    rot = motion(np.zeros(3), tm.angular_velocity)
+    return transform(np.eye(3), centre + np.asarray(tm.velocity, float)) @ rot \
+        @ transform(np.eye(3), -centre)
 
 
 def run_spec(spec: Spec, render: bool = False, on_move: Callable[[Move], None] | None = None,

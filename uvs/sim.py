@@ -97,6 +97,11 @@ class Scene:
         return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,
                            points=tuple(pts))
 
+    def move_landmarks(self, motion: np.ndarray) -> None:
+        """Apply a rigid world motion (4, 4) to every landmark (moving targets)."""
+        self.landmarks = [Landmark(lm.vertices, motion @ lm.plane2world)
+                          for lm in self.landmarks]
+
     def render(self, cam2world: np.ndarray) -> np.ndarray:
         """The noise-free image in the camera's frame (for the log with point features)."""
         return render(self.landmarks, cam2world, self.intrinsics)

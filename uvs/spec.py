@@ -179,6 +179,30 @@ class LogSpec(Strict):
     dir: str = "logs"
 
 
+class TargetMotionSpec(Strict):
+    """The landmarks move at constant speed in the world, per move (the paper's extension)."""
+
+    velocity: Vec3 = (0.0, 0.0, 0.0)  # length units per move
+    angular_velocity: Vec3 = (0.0, 0.0, 0.0)  # degrees per move, rotation vector about the
+    # landmarks' centroid
+
+
+class StartRegionSpec(Strict):
+    """Where ``uvs bench`` draws start positions around the target position."""
+
+    kind: Literal["box", "shell"] = "box"
+    half_size: Positive = 4.0  # box: +-half_size on each axis
+    radius: tuple[Positive, Positive] = (2.0, 6.0)  # shell: distance range from the target
+    aim: Annotated[float, Field(ge=0)] = 0.5  # the camera looks at the landmarks +- this
+    roll: Annotated[float, Field(ge=0)] = 10.0  # and is rolled by up to +- this (degrees)
+
+
+class BenchSpec(Strict):
+    start_region: StartRegionSpec = StartRegionSpec()
+    moving_moves: Annotated[int, Field(gt=0)] = 150  # moves per run with a moving target
+    steady_moves: Annotated[int, Field(gt=0)] = 50  # the last moves that make the steady state
+
+
 class Spec(Strict):
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
     seed: Annotated[int, Field(ge=0)] = 0
@@ -190,6 +214,8 @@ class Spec(Strict):
     features: Literal["points", "contours"] = "points"
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
+    target_motion: TargetMotionSpec | None = None
+    bench: BenchSpec = BenchSpec()
 
     # -- builders --------------------------------------------------------------------------
     def joints(self, which: str) -> np.ndarray | None:

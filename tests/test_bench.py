@@ -1,0 +1,91 @@
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from scipy.spatial.transform import Rotation
+
+from uvs.bench import make_jobs, run_job, summarise
+from uvs.cli import main
+from uvs.executors import run_jobs
+from uvs.geometry import invert, transform
+from uvs.ibvs import VISP_LIMITS, Gain, delta_motion, exponential_map, saturate, simulate
+from uvs.spec import load_spec
+
+
+def test_ibvs_reproduces_corke_rvc3():
+    # Four points of a 0.5 square at z = 3; camera at (1, 1, -3) turned 0.6 rad about z; the
+    # goal a 400 px square in a 1000 x 1000 image at f = 800 px (the points 1 m ahead);
+    # lambda 0.08, each step the pose composed with the differential motion. Corke: 85 steps
+    # to an error of 0.5 px.
+    points = np.array([[-0.25, -0.25, 3], [-0.25, 0.25, 3], [0.25, 0.25, 3], [0.25, -0.25, 3]])
+    start = transform(Rotation.from_rotvec([0, 0, 0.6]).as_matrix(), [1, 1, -3])
+    f = 800.0
+    goal = (200 * np.array([[-1, -1, 1, 1], [-1, 1, 1, -1]]).T + 500 - 500) / f
+    run = simulate(points, start, goal, Gain(0.08), delta_motion,
+                   lambda xy, e: np.linalg.norm(e * f) < 0.5)
+    assert run.converged and abs(run.steps - 85) <= 0.05 * 85
+    np.testing.assert_allclose(run.cam2world[:3, 3], [0, 0, 2], atol=5e-3)
+
+
+def visp_tutorial(gain):
+    points = np.array([[-0.1, -0.1, 0], [0.1, -0.1, 0], [0.1, 0.1, 0], [-0.1, 0.1, 0]])
+    c_m_o = transform(Rotation.from_rotvec(np.radians([10, -10, 50])).as_matrix(),
+                      [0.15, -0.1, 1.0])
+    goal = points[:, :2] / 0.75  # the square 0.75 m ahead
+    return simulate(points, invert(c_m_o), goal, gain,
+                    lambda v: exponential_map(saturate(v, VISP_LIMITS), 0.04),
+                    lambda xy, e: float(e @ e) < 1e-4)
+
+
+def test_ibvs_reproduces_visp_constant_gain():
+    run = visp_tutorial(Gain(0.5))
+    assert run.converged and abs(run.steps - 191) <= 0.05 * 191
+
+
+def test_ibvs_visp_adaptive_gain_as_its_code_reads():
+    # ViSP's documentation reports 91 iterations for this tutorial with vpAdaptiveGain(4, 0.4,
+    # 30). Simulating the tutorial's code as written (gain on the infinity norm of the error,
+    # the simulator's 0.2 m/s and 0.7 rad/s saturation, 40 ms exponential-map steps, the same
+    # stop) gives 49: we pin our figure and do not claim theirs (see the README).
+    run = visp_tutorial(Gain(adaptive=True))
+    assert run.converged and run.steps == 49
+    assert Gain(adaptive=True)(np.zeros(8)) == pytest.approx(4.0)
+    assert Gain(adaptive=True)(np.full(8, 10.0)) == pytest.approx(0.4)
+
+
+def test_bench_identical_with_every_executor(experiments):
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    work = make_jobs(spec, ["broyden", "ibvs"], [0.0], 4)
+    one = run_jobs(work, jobs=1)
+    two = run_jobs(work, jobs=2)
+    assert list(map(repr, one)) == list(map(repr, two))  # repr: nan equals nan
+    pytest.importorskip("dask.distributed")
+    dask = run_jobs(work, scheduler="local")
+    assert list(map(repr, one)) == list(map(repr, dask))
+    s = summarise([t for t in one if t.method == "broyden"])
+    assert s["success"] == 1.0
+
+
+def test_moving_target_tracking_stays_bounded(experiments, tmp_path):
+    spec, _ = load_spec(experiments / "fig3a-moving.yaml")
+    slow = make_jobs(spec, ["broyden"], [0.0], 2, moving=True)
+    trials = [run_job(j) for j in slow]
+    for t in trials:
+        assert t.status == "max_moves", t
+        assert t.steady_position_error < 0.2 and t.steady_orientation_error < 2.0
+
+
+def test_bench_command_writes_results(experiments, tmp_path):
+    out = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--starts", "3",
+                                    "--methods", "broyden,ibvs", "--noise", "0,0.5",
+                                    "--out", str(tmp_path)])
+    assert out.exit_code == 0, out.output
+    assert "ibvs (calibrated)" in out.output
+    rows = (tmp_path / "results.csv").read_text().splitlines()
+    assert rows[0].startswith("method,noise,start,status,success")
+    assert len(rows) == 1 + 3 * 2 * 2
+    assert "| broyden |" in (tmp_path / "summary.md").read_text()
+    for name in ("success_vs_noise", "moves", "path_ratios"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 5000
+    bad = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--methods",
+                                    "newton"])
+    assert bad.exit_code == 2 and "unknown method 'newton'" in bad.output

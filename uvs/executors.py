@@ -1,0 +1,56 @@
+"""Where bench jobs run: in this process, in local processes, or on a Dask cluster.
+
+Every job is self-contained and deterministic, so the results are identical whichever runs
+them; they come back in job order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+
+from uvs.bench import Job, Trial, run_job
+from uvs.errors import UvsError
+
+
+def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,
+             progress: Callable[[int], None] | None = None) -> list[Trial]:
+    """Run ``work`` here (``jobs=1``), on ``jobs`` local processes, or on the Dask scheduler
+    at ``scheduler`` (``'local'`` starts a LocalCluster)."""
+    tick = progress or (lambda n: None)
+    if scheduler:
+        return _dask(work, scheduler, tick)
+    if jobs <= 1:
+        out = []
+        for job in work:
+            out.append(run_job(job))
+            tick(1)
+        return out
+    with ProcessPoolExecutor(jobs) as pool:
+        out = []
+        for trial in pool.map(run_job, work, chunksize=max(1, len(work) // (8 * jobs))):
+            out.append(trial)
+            tick(1)
+        return out
+
+
+def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> list[Trial]:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise UvsError("--scheduler needs Dask: pip install 'uvs[cluster]'") from None
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None) if scheduler == "local" else None
+    client = Client(cluster if cluster is not None else scheduler)
+    try:
+        futures = client.map(run_job, list(work), pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        out: list[Trial | None] = [None] * len(futures)
+        for future in as_completed(futures):
+            out[index[future.key]] = future.result()
+            tick(1)
+        return [t for t in out if t is not None]
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

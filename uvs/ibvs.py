@@ -1,0 +1,179 @@
+"""CALIBRATED BASELINE: classical image-based visual servoing (IBVS), as in ViSP and Corke's
+Machine Vision Toolbox. It is the one controller in uvs that uses ground truth: the focal
+length and the true depth of every point (Corke's ``IBVS`` with ``depth=None``), for the
+analytic interaction matrix. It exists to be compared against, never to be mistaken for the
+uncalibrated methods.
+
+The control law is the exponential decrease of the error, ``v = -lambda pinv(L) e``, with a
+constant gain or ViSP's adaptive gain ``lambda(x) = (l0 - linf) exp(-slope x / (l0 - linf)) +
+linf`` of ``x = max |e|``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from uvs.geometry import apply, invert, transform
+
+
+def interaction_matrix(xy: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """(2N, 6) interaction matrix of N points in normalised image coordinates at ``depth``:
+    d(x, y)/dt = L (v, omega) for the camera's velocity in its own frame."""
+    rows = []
+    for (x, y), z in zip(xy, depth, strict=True):
+        rows.append([-1 / z, 0, x / z, x * y, -(1 + x * x), y])
+        rows.append([0, -1 / z, y / z, 1 + y * y, -x * y, -x])
+    return np.array(rows)
+
+
+@dataclass(frozen=True)
+class Gain:
+    """Constant gain, or ViSP's adaptive gain when ``adaptive``."""
+
+    value: float = 0.08
+    adaptive: bool = False
+    at_zero: float = 4.0
+    at_infinity: float = 0.4
+    slope: float = 30.0
+
+    def __call__(self, error: np.ndarray) -> float:
+        if not self.adaptive:
+            return self.value
+        x = float(np.abs(error).max())
+        span = self.at_zero - self.at_infinity
+        return span * np.exp(-self.slope * x / span) + self.at_infinity
+
+
+def exponential_map(velocity: np.ndarray, dt: float) -> np.ndarray:
+    """``cam_new2cam``: the rigid motion of constant velocity (v, omega) over ``dt`` (SE(3)
+    exponential, as ViSP's vpExponentialMap::direct)."""
+    v, w = np.asarray(velocity[:3], float) * dt, np.asarray(velocity[3:], float) * dt
+    theta = float(np.linalg.norm(w))
+    rot = Rotation.from_rotvec(w).as_matrix()
+    if theta < 1e-12:
+        return transform(rot, v)
+    k = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    jac = (np.eye(3) + (1 - np.cos(theta)) / theta ** 2 * k
+           + (theta - np.sin(theta)) / theta ** 3 * k @ k)
+    return transform(rot, jac @ v)
+
+
+def saturate(velocity: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """Scale a velocity uniformly so that no component exceeds its limit (ViSP's
+    vpRobot::saturateVelocities, which its simulated camera applies: 0.2 m/s, 0.7 rad/s)."""
+    ratio = float(np.max(np.abs(velocity) / limits))
+    return velocity / ratio if ratio > 1.0 else velocity
+
+
+VISP_LIMITS = np.array([0.2, 0.2, 0.2, 0.7, 0.7, 0.7])
+
+
+def delta_motion(velocity: np.ndarray) -> np.ndarray:
+    """``cam_new2cam`` of a differential motion, first order then re-orthonormalised (Corke's
+    ``SE3.Delta``, as his ``IBVS`` class applies each step)."""
+    d = np.asarray(velocity, float)
+    m = np.eye(4)
+    m[:3, :3] += np.array([[0, -d[5], d[4]], [d[5], 0, -d[3]], [-d[4], d[3], 0]])
+    m[:3, 3] = d[:3]
+    u, _s, vt = np.linalg.svd(m[:3, :3])
+    m[:3, :3] = u @ vt
+    return m
+
+
+def normalised(points_world: np.ndarray, cam2world: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Normalised image coordinates (N, 2) and depths (N,) of world points."""
+    pc = apply(invert(cam2world), points_world)
+    return pc[:, :2] / pc[:, 2:3], pc[:, 2]
+
+
+@dataclass
+class IbvsRun:
+    steps: int
+    converged: bool
+    cam2world: np.ndarray
+    errors: list[float]
+
+
+def simulate(points_world: np.ndarray, cam2world: np.ndarray, desired_xy: np.ndarray,
+             gain: Gain, step: Callable[[np.ndarray], np.ndarray],
+             done: Callable[[np.ndarray, np.ndarray], bool], max_steps: int = 10000,
+             desired_depth: np.ndarray | None = None) -> IbvsRun:
+    """Run the IBVS loop with the current interaction matrix (true depths, or the desired
+    depths when ``desired_depth`` is given); ``step(v)`` gives the camera motion of one
+    iteration and ``done(xy, error)`` says when to stop."""
+    pose = cam2world.copy()
+    errors = []
+    for k in range(max_steps):
+        xy, z = normalised(points_world, pose)
+        e = (xy - desired_xy).ravel()
+        errors.append(float(np.linalg.norm(e)))
+        if done(xy, e):
+            return IbvsRun(k, True, pose, errors)
+        lmat = interaction_matrix(xy, z if desired_depth is None else desired_depth)
+        v = -gain(e) * np.linalg.pinv(lmat) @ e
+        pose = pose @ step(v)
+    return IbvsRun(max_steps, False, pose, errors)
+
+
+def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain | None = None,
+                 on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None):
+    """CALIBRATED BASELINE on a uvs scene: point features (the landmarks' vertices) with the
+    true focal length and depths, the free flyer moving by one velocity step per move. It
+    stops like the uncalibrated methods (|omega| from the same scene below the tolerance, or
+    the move budget) and is evaluated the same way; returns a :class:`~uvs.run.RunResult`."""
+    from uvs.records import Outcome
+    from uvs.robots.free_flyer import FreeFlyer
+    from uvs.run import RunResult, _world_motion
+    from uvs.sim import Scene
+
+    gain = gain or Gain(0.08)
+    target2world = spec.cam2world("target")
+    intr = spec.intrinsics()
+    scene = Scene(spec.landmark_objects(), intr, target2world, pixel_noise=noise,
+                  bounded=spec.camera.field_of_view == "bounded", rng=spec.seed)
+    world_motion = _world_motion(spec, scene)
+    flyer = FreeFlyer(start2world)
+    f, pp = intr.focal_length, intr.principal_point
+    desired = np.vstack([(p - pp) / f for p in scene.target_points])
+    cfg = spec.servo
+    path, moves, status, reason = 0.0, 0, "max_moves", f"move budget of {cfg.max_moves} spent"
+    norm = np.inf
+    while True:
+        meas = scene.measure(flyer.cam2world)
+        if not meas:
+            status, reason = "lost", f"move {moves}: {meas.reason}"
+            break
+        norm = float(np.linalg.norm(meas.omega))
+        if norm < cfg.tolerance:
+            status, reason = "converged", f"|omega| = {norm:.3g} < tolerance {cfg.tolerance:g}"
+            break
+        if moves >= cfg.max_moves:
+            break
+        pts = np.vstack([lm.world_vertices() for lm in scene.landmarks])
+        _xy, z = normalised(pts, flyer.cam2world)
+        xy = np.vstack(meas.points)
+        xy = (xy - pp) / f
+        e = (xy - desired).ravel()
+        v = -gain(e) * np.linalg.pinv(interaction_matrix(xy, z)) @ e
+        if not np.all(np.isfinite(v)):
+            status, reason = "diverged", f"move {moves}: velocity not finite"
+            break
+        before = flyer.cam2world[:3, 3].copy()
+        flyer.actuate(np.concatenate([v[:3], np.degrees(v[3:])]))
+        if world_motion is not None:
+            scene.move_landmarks(world_motion)
+            target2world = world_motion @ target2world
+        moves += 1
+        path += float(np.linalg.norm(flyer.cam2world[:3, 3] - before))
+        if on_pose is not None:
+            on_pose(flyer.cam2world.copy(), target2world.copy())
+    from uvs.geometry import position_error, rotation_angle_deg
+
+    return RunResult(Outcome(status, reason, moves, norm),
+                     position_error(flyer.cam2world, target2world),
+                     rotation_angle_deg(flyer.cam2world, target2world),
+                     position_error(start2world, target2world), path)

@@ -1,0 +1,55 @@
+"""Bench results as files: results.csv (one row per run), summary.md, and a terminal table."""
+
+from __future__ import annotations
+
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+from uvs.bench import Trial, summarise
+
+COLUMNS = ("method", "noise", "start", "status", "success", "moves", "path_ratio",
+           "position_error", "orientation_error", "steady_position_error",
+           "steady_orientation_error")
+
+
+def groups(trials: list[Trial]) -> dict[tuple[str, float], list[Trial]]:
+    out: dict[tuple[str, float], list[Trial]] = defaultdict(list)
+    for t in trials:
+        out[(t.method, t.noise)].append(t)
+    return dict(out)
+
+
+def write_csv(trials: list[Trial], path: Path) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+        writer.writeheader()
+        for t in sorted(trials, key=lambda t: (t.noise, t.method, t.start)):
+            writer.writerow({k: v for k, v in t.row().items() if k in COLUMNS})
+
+
+def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> str:
+    head = ["method", "noise px", "runs", "success", "median moves", "p90 moves",
+            "median path ratio", "median pos. err", "median ori. err (deg)", "diverged/lost"]
+    if moving:
+        head += ["steady pos. err", "steady ori. err (deg)"]
+    rows = []
+    for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (kv[0][1],
+                                                                              kv[0][0])):
+        s = summarise(ts)
+        row = [method + (" (calibrated)" if method == "ibvs" else ""), f"{noise:g}",
+               str(s["runs"]), f"{100 * s['success']:.0f}%", f"{s['median_moves']:.0f}",
+               f"{s['p90_moves']:.0f}", f"{s['median_path_ratio']:.3f}",
+               f"{s['median_position_error']:.3g}", f"{s['median_orientation_error']:.3g}",
+               f"{100 * s['diverged_or_lost']:.0f}%"]
+        if moving:
+            row += [f"{s['steady_position_error']:.3g}", f"{s['steady_orientation_error']:.3g}"]
+        rows.append(row)
+    if markdown:
+        lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+        lines += ["| " + " | ".join(r) + " |" for r in rows]
+        return "\n".join(lines)
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
+              for i, h in enumerate(head)]
+    fmt = "  ".join(f"{{:>{w}}}" for w in widths)
+    return "\n".join([fmt.format(*head)] + [fmt.format(*r) for r in rows])
