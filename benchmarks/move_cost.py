@@ -31,7 +31,8 @@ def once(spec, text, method: str) -> dict[str, float]:
         start = time.perf_counter()
         for move in run.moves():
             t0 = time.perf_counter()
-            image = run.scene.render(move.cam2world)
+            image = run.scene.last_image if run.scene.contours is not None \
+                else run.scene.render(move.cam2world)
             t1 = time.perf_counter()
             log.write(move.__class__(**{**move.__dict__, "image": image}))
             t2 = time.perf_counter()
@@ -53,8 +54,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--spec", default=str(ROOT / "experiments/fig3a.yaml"))
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--features", choices=["points", "contours"], default=None)
     args = ap.parse_args()
     spec, text = load_spec(args.spec)
+    if args.features:
+        spec = spec.model_copy(update={"features": args.features})
+    print(f"{spec.name}: {len(spec.landmarks)} landmark(s), {spec.features}, "
+          f"{spec.camera.resolution[0]} x {spec.camera.resolution[1]}, logging on")
+    # with contours the render is part of the measurement (features+servo column)
     print(f"{'method':13} {'moves':>6} {'render ms':>9} {'features+servo ms':>17} "
           f"{'log ms':>7} {'moves/s':>8} {'kB/move':>8}   (medians of {args.repeats} runs)")
     for method in ("calibration", "perturbation", "broyden"):

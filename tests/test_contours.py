@@ -140,3 +140,15 @@ def test_lost_grace_undoes_the_move_and_goes_on():
         assert c.outcome.status == status, (grace, c.outcome)
         if grace:
             assert moves[2].kind == "recover" and "undo" in moves[2].note
+
+
+def test_replay_verify_recomputes_contour_omega(experiments, tmp_path):
+    log = tmp_path / "c.mcap"
+    out = CliRunner().invoke(main, ["run", str(experiments / "fig3a-contours.yaml"), "--log",
+                                    str(log)])
+    assert out.exit_code == 0, out.output
+    out = CliRunner().invoke(main, ["replay", str(log), "--verify", "--out", str(tmp_path)])
+    assert out.exit_code == 0, out.output
+    line = next(x for x in out.output.splitlines() if x.startswith("verify:"))
+    assert "recomputed from recorded images" in line
+    assert float(line.rsplit(" ", 1)[1]) < 1e-9

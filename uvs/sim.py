@@ -76,11 +76,11 @@ class Scene:
         if self.contours is not None:
             if np.any([np.any(depths(lm.world_vertices(), cam2world) <= 0)
                        for lm in self.landmarks]):
-                self.last_image = render(self.landmarks, cam2world, self.canvas)
+                self.last_image = self.frame(render(self.landmarks, cam2world, self.canvas))
                 return Measurement(np.zeros(0), ok=False,
                                    reason="a landmark is behind the camera")
             img = self.camera_image(cam2world)
-            self.last_image = img  # what the features saw (the padded canvas if unbounded)
+            self.last_image = self.frame(img)  # the camera's frame (logged); not the canvas
             return self.contours.measure(img)
         pts = self.image_points(cam2world)
         if pts is None:

@@ -21,7 +21,8 @@ def verify_log(data: LogData) -> str:
     spec = parse_spec(data.spec_text, "spec.yaml")
     width = spec.camera.resolution[0]
     if spec.features == "contours":
-        return _verify_contours(data, width, len(spec.landmarks))
+        pad = 0 if spec.camera.field_of_view == "bounded" else width // 2
+        return _verify_contours(data, width, len(spec.landmarks), pad)
     if not data.target_points:
         return "verify: the log holds no target points to recompute from"
     worst, checked = 0.0, 0
@@ -36,18 +37,24 @@ def verify_log(data: LogData) -> str:
            f"difference {worst:.3g}"
 
 
-def _verify_contours(data: LogData, width: int, count: int) -> str:
+def _verify_contours(data: LogData, width: int, count: int, pad: int) -> str:
+    """The log holds the camera's frames; with an unbounded field of view the features were
+    computed on a canvas padded by ``pad`` on each side, rebuilt here with black borders (so
+    the check is exact while the landmarks stay inside the frame)."""
     if data.target_image is None:
         return "verify: the log holds no target image"
     h, w = data.target_image.shape
-    pad = (w - width) // 2
-    inset = (pad, pad, w - pad, h - pad)
-    features = ContourFeatures(data.target_image, count, width, inset)
+    inset = (pad, pad, w + pad, h + pad)
+
+    def canvas(image: np.ndarray) -> np.ndarray:
+        return np.pad(image, pad) if pad else image
+
+    features = ContourFeatures(canvas(data.target_image), count, width, inset)
     worst, checked = 0.0, 0
     for move in data.moves:
         if move.image is None or not np.all(np.isfinite(move.omega)) or not move.omega.size:
             continue
-        meas = features.measure(move.image)
+        meas = features.measure(canvas(move.image))
         if not meas:
             return f"verify: move {move.move}: {meas.reason}"
         worst = max(worst, float(np.abs(meas.omega - move.omega).max()))
