@@ -169,7 +169,7 @@ class ServoSpec(Strict):
     lost_grace: Annotated[int, Field(ge=0)] = 0
     noise_samples: Annotated[int, Field(ge=1)] = 3
     settle_moves: Annotated[int, Field(ge=0)] = 45
-    gain: Annotated[float, Field(gt=0, le=2)] = 0.8
+    gain: Annotated[float, Field(gt=0, le=2)] | None = None
     excitation: Annotated[float, Field(ge=0)] = 0.3
     min_perturbation: Annotated[float, Field(gt=0, le=1)] = 0.05
     divergence: DivergenceSpec = DivergenceSpec()

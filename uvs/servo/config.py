@@ -27,7 +27,7 @@ class ServoConfig:
     fixation_mode: str = "measured"  # measured | computed (calibrated: needs focal length)
     fixation_tolerance: float = 0.003  # fixation error (fraction of image width) to correct
     fixation_iterations: int = 3
-    gain: float = 0.8  # broyden step gain (1.0: path ratio 1.17 -> 0.8: 1.12, same moves)
+    gain: float | None = None  # broyden step gain; None: 0.8 noise-free, 1.0 with noise
     excitation: float = 0.3  # broyden: exciting perturbation, fraction of the perturbation size
     min_perturbation: float = 0.05  # perturbation sizes shrink with error down to this fraction
     condition_max: float = 1e4  # broyden: recalibrate when cond(L) exceeds this

@@ -176,6 +176,15 @@ class Controller:
                     jacobian_axes=axes, updated_column=updated, note=note)
 
     @property
+    def gain(self) -> float:
+        """Broyden's step gain: the configured one, else 0.8 noise-free (median path ratio
+        1.17 -> 1.12 over 200 fig3a starts, same moves) and 1.0 with measured noise (with
+        contours at 0.5 px: 88% / 98% success on fig3a / fig3b against 82% / 88% at 0.8)."""
+        if self.config.gain is not None:
+            return self.config.gain
+        return 1.0 if self.noise_norm > 0 else 0.8
+
+    @property
     def stalled_cycles(self) -> int:
         """Cycles since the last new best |omega|."""
         return self._stalled

@@ -163,7 +163,7 @@ def broyden(c: Controller) -> Iterator[Move]:
             sign = -sign
             jac = yield from c.calibrate(sign, c.error_scale())
             rejected, trust = 0, 1.0
-        step = c.limit(cfg.gain * c.solve(jac))
+        step = c.limit(c.gain * c.solve(jac))
         reach = float(np.max(np.abs(step) / c.step_limit[list(c.axes)]))
         if reach > trust:
             step = step * (trust / reach)
