@@ -127,15 +127,13 @@ def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain |
     the move budget) and is evaluated the same way; returns a :class:`~uvs.run.RunResult`."""
     from uvs.records import Outcome
     from uvs.robots.free_flyer import FreeFlyer
-    from uvs.run import RunResult, _world_motion
-    from uvs.sim import Scene
+    from uvs.run import RunResult, make_scene, world_motion
 
     gain = gain or Gain(0.08)
     target2world = spec.cam2world("target")
     intr = spec.intrinsics()
-    scene = Scene(spec.landmark_objects(), intr, target2world, pixel_noise=noise,
-                  bounded=spec.camera.field_of_view == "bounded", rng=spec.seed)
-    world_motion = _world_motion(spec, scene)
+    scene = make_scene(spec, pixel_noise=noise, features="points")
+    motion = world_motion(spec, scene)
     flyer = FreeFlyer(start2world)
     f, pp = intr.focal_length, intr.principal_point
     desired = np.vstack([(p - pp) / f for p in scene.target_points])
@@ -164,9 +162,9 @@ def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain |
             break
         before = flyer.cam2world[:3, 3].copy()
         flyer.actuate(np.concatenate([v[:3], np.degrees(v[3:])]))
-        if world_motion is not None:
-            scene.move_landmarks(world_motion)
-            target2world = world_motion @ target2world
+        if motion is not None:
+            scene.move_landmarks(motion)
+            target2world = motion @ target2world
         moves += 1
         path += float(np.linalg.norm(flyer.cam2world[:3, 3] - before))
         if on_pose is not None:

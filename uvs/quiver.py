@@ -17,6 +17,7 @@ import numpy as np
 from uvs.geometry import invert, look_at, transform
 from uvs.landmarks import Landmark
 from uvs.robots.free_flyer import FreeFlyer
+from uvs.run import make_scene
 from uvs.servo import Controller
 from uvs.sim import Scene
 from uvs.spec import Spec
@@ -138,19 +139,8 @@ def sample_at(spec: Spec, scene: Scene, index, pose: np.ndarray,
 def _chunk(args) -> list[Sample]:
     spec_json, projection, items, keep_images = args
     spec = Spec.model_validate_json(spec_json)
-    scene = make_scene(spec, projection)
+    scene = make_scene(spec, projection=projection)
     return [sample_at(spec, scene, index, pose, keep_images) for index, pose in items]
-
-
-def make_scene(spec: Spec, projection: str | None = None) -> Scene:
-    intr = spec.intrinsics()
-    if projection:
-        intr = replace(intr, projection=projection)
-    return Scene(spec.landmark_objects(), intr, spec.cam2world("target"),
-                 pixel_noise=spec.camera.pixel_noise,
-                 bounded=spec.camera.field_of_view == "bounded", rng=spec.seed,
-                 features=spec.features, blur=spec.camera.blur,
-                 grey_noise=spec.camera.grey_noise)
 
 
 def compute_field(spec: Spec, field: FieldSpec, projection: str | None = None, jobs: int = 1,

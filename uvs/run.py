@@ -70,15 +70,11 @@ class Run:
             self.robot = FreeFlyer(spec.cam2world("start") if start2world is None
                                    else start2world)
         self.start2world = self.robot.cam2world.copy()
-        noise = spec.camera.pixel_noise if pixel_noise is None else pixel_noise
-        self.scene = Scene(spec.landmark_objects(), spec.intrinsics(), self.target2world,
-                           pixel_noise=noise, bounded=spec.camera.field_of_view == "bounded",
-                           rng=spec.seed, features=spec.features, blur=spec.camera.blur,
-                           grey_noise=spec.camera.grey_noise)
+        self.scene = make_scene(spec, pixel_noise=pixel_noise)
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
             if spec.servo.fixation_mode == "computed" else None
-        self.world_motion = _world_motion(spec, self.scene)
+        self.world_motion = world_motion(spec, self.scene)
         self.controller = Controller(
             measure=lambda: self.scene.measure(self.robot.cam2world),
             actuate=self._actuate,
@@ -134,7 +130,21 @@ class Run:
                          self.path_length)
 
 
-def _world_motion(spec: Spec, scene: Scene) -> np.ndarray | None:
+def make_scene(spec: Spec, pixel_noise: float | None = None, projection: str | None = None,
+               features: str | None = None) -> Scene:
+    """The simulated world of a spec (``pixel_noise``, ``projection``, ``features`` override
+    the spec's)."""
+    intr = spec.intrinsics()
+    if projection:
+        intr = dataclasses.replace(intr, projection=projection)
+    return Scene(spec.landmark_objects(), intr, spec.cam2world("target"),
+                 pixel_noise=spec.camera.pixel_noise if pixel_noise is None else pixel_noise,
+                 bounded=spec.camera.field_of_view == "bounded", rng=spec.seed,
+                 features=features or spec.features, blur=spec.camera.blur,
+                 grey_noise=spec.camera.grey_noise)
+
+
+def world_motion(spec: Spec, scene: Scene) -> np.ndarray | None:
     """(4, 4) motion of the landmarks per move: rotation about their centroid, then shift."""
     tm = spec.target_motion
     if tm is None or not (np.any(tm.velocity) or np.any(tm.angular_velocity)):
