@@ -95,6 +95,14 @@ IMAGE_TOPICS = ("/camera/image", "/camera/target_image")
 LOG_LEVEL = {"info": 2, "warning": 3, "error": 4}
 
 
+_ENCODER = json.JSONEncoder(separators=(",", ":"), check_circular=False)
+
+
+def _dumps(payload: dict[str, Any]) -> bytes:
+    """Compact JSON (no spaces, no circularity check: payloads are trees)."""
+    return _ENCODER.encode(payload).encode()
+
+
 def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
@@ -179,8 +187,7 @@ class RunLog:
         self.closed = False
 
     def _json(self, topic: str, seq: int, ns: int, payload: dict[str, Any]) -> None:
-        self._writer.add_message(self._channels[topic], ns, json.dumps(payload).encode(), ns,
-                                 sequence=seq)
+        self._writer.add_message(self._channels[topic], ns, _dumps(payload), ns, sequence=seq)
 
     def _image(self, topic: str, seq: int, ns: int, image: np.ndarray) -> None:
         msg = RawImage(frame_id="camera", width=image.shape[1], height=image.shape[0],
