@@ -41,15 +41,13 @@ def test_ibvs_reproduces_visp_constant_gain():
     assert run.converged and abs(run.steps - 191) <= 0.05 * 191
 
 
-def test_ibvs_visp_adaptive_gain_as_its_code_reads():
-    # ViSP's documentation reports 91 iterations for this tutorial with vpAdaptiveGain(4, 0.4,
-    # 30). Simulating the tutorial's code as written (gain on the infinity norm of the error,
-    # the simulator's 0.2 m/s and 0.7 rad/s saturation, 40 ms exponential-map steps, the same
-    # stop) gives 49: we pin our figure and do not claim theirs (see the README).
+def test_ibvs_reproduces_visp_adaptive_gain():
+    # vpAdaptiveGain(4, 0.4, 30), evaluated as vpServo does on max |pinv(L) e|: ViSP reports
+    # convergence in 91 iterations.
     run = visp_tutorial(Gain(adaptive=True))
-    assert run.converged and run.steps == 49
-    assert Gain(adaptive=True)(np.zeros(8)) == pytest.approx(4.0)
-    assert Gain(adaptive=True)(np.full(8, 10.0)) == pytest.approx(0.4)
+    assert run.converged and abs(run.steps - 91) <= 0.05 * 91
+    assert Gain(adaptive=True)(np.zeros(6)) == pytest.approx(4.0)
+    assert Gain(adaptive=True)(np.full(6, 10.0)) == pytest.approx(0.4)
 
 
 def test_bench_identical_with_every_executor(experiments):

@@ -6,7 +6,9 @@ uncalibrated methods.
 
 The control law is the exponential decrease of the error, ``v = -lambda pinv(L) e``, with a
 constant gain or ViSP's adaptive gain ``lambda(x) = (l0 - linf) exp(-slope x / (l0 - linf)) +
-linf`` of ``x = max |e|``.
+linf`` of ``x = max |pinv(L) e|``: vpServo evaluates it on the infinity norm of the vector it
+then scales, not on the feature error (on the feature error the ViSP tutorial converges in
+49 iterations, not ViSP's documented 91).
 """
 
 from __future__ import annotations
@@ -40,7 +42,9 @@ class Gain:
     at_infinity: float = 0.4
     slope: float = 30.0
 
-    def __call__(self, error: np.ndarray) -> float:
+    def __call__(self, direction: np.ndarray) -> float:
+        """The gain for ``direction = pinv(L) e`` (vpServo's ``lambda(e1)``)."""
+        error = direction
         if not self.adaptive:
             return self.value
         x = float(np.abs(error).max())
@@ -114,7 +118,8 @@ def simulate(points_world: np.ndarray, cam2world: np.ndarray, desired_xy: np.nda
         if done(xy, e):
             return IbvsRun(k, True, pose, errors)
         lmat = interaction_matrix(xy, z if desired_depth is None else desired_depth)
-        v = -gain(e) * np.linalg.pinv(lmat) @ e
+        direction = np.linalg.pinv(lmat) @ e
+        v = -gain(direction) * direction
         pose = pose @ step(v)
     return IbvsRun(max_steps, False, pose, errors)
 
@@ -156,7 +161,8 @@ def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain |
         xy = np.vstack(meas.points)
         xy = (xy - pp) / f
         e = (xy - desired).ravel()
-        v = -gain(e) * np.linalg.pinv(interaction_matrix(xy, z)) @ e
+        direction = np.linalg.pinv(interaction_matrix(xy, z)) @ e
+        v = -gain(direction) * direction
         if not np.all(np.isfinite(v)):
             status, reason = "diverged", f"move {moves}: velocity not finite"
             break
