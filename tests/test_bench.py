@@ -84,6 +84,15 @@ def test_bench_command_writes_results(experiments, tmp_path):
     assert "| broyden |" in (tmp_path / "summary.md").read_text()
     for name in ("success_vs_noise", "moves", "path_ratios"):
         assert (tmp_path / f"{name}.png").stat().st_size > 5000
+    out = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--starts", "2",
+                                    "--methods", "broyden", "--noise", "0", "--logs",
+                                    "--out", str(tmp_path / "with-logs")])
+    assert out.exit_code == 0, out.output
+    logs = sorted((tmp_path / "with-logs" / "logs").glob("broyden-noise0-start*.mcap"))
+    assert len(logs) == 2
+    from uvs.log import read_log
+
+    assert read_log(logs[0]).result["status"] == "converged"
     bad = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--methods",
                                     "newton"])
     assert bad.exit_code == 2 and "unknown method 'newton'" in bad.output

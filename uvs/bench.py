@@ -93,6 +93,7 @@ class Job:
     start2world: tuple[tuple[float, ...], ...]
     position_tol: float = 0.01
     moving: bool = False
+    log_dir: str = ""  # write this run's MCAP log here (uncalibrated methods)
 
 
 def with_method(spec: Spec, method: str, **servo) -> Spec:
@@ -117,6 +118,14 @@ def run_job(job: Job) -> Trial:
         from uvs.ibvs import run_baseline
 
         result = run_baseline(spec, start, job.noise)
+    elif job.log_dir:
+        from pathlib import Path
+
+        from uvs.session import logged_run
+
+        path = Path(job.log_dir) / f"{job.method}-noise{job.noise:g}-start{job.start:03d}.mcap"
+        result = logged_run(with_method(spec, job.method), spec.model_dump_json(), path,
+                            start2world=start, pixel_noise=job.noise)
     else:
         result = run_spec(with_method(spec, job.method), start2world=start,
                           pixel_noise=job.noise)
@@ -156,11 +165,11 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
 
 
 def make_jobs(spec: Spec, methods: list[str], noises: list[float], starts: int,
-              moving: bool = False) -> list[Job]:
+              moving: bool = False, log_dir: str = "") -> list[Job]:
     poses = random_starts(spec, starts, rng=spec.seed)
     payload = spec.model_dump_json()
-    return [Job(payload, m, n, i, tuple(map(tuple, p)), 0.01 if n == 0 else 0.02, moving)
-            for n in noises for m in methods for i, p in enumerate(poses)]
+    return [Job(payload, m, n, i, tuple(map(tuple, p)), 0.01 if n == 0 else 0.02, moving,
+                log_dir) for n in noises for m in methods for i, p in enumerate(poses)]
 
 
 def summarise(trials: list[Trial]) -> dict[str, float]:

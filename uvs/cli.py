@@ -262,8 +262,10 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
                    "pip install uvs[cluster].")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
               help="Folder for results.csv, summary.md and plots (default: log.dir/bench-<name>).")
+@click.option("--logs", is_flag=True,
+              help="Also write every run's MCAP log to <out>/logs (uncalibrated methods).")
 def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: int,
-          scheduler: str | None, out_dir: str | None) -> None:
+          scheduler: str | None, out_dir: str | None, logs: bool) -> None:
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
     from uvs.bench import METHODS, make_jobs
     from uvs.executors import run_jobs
@@ -279,12 +281,13 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: 
         raise BadInput(f"{spec}: robot.model: the ibvs baseline drives the free flyer only")
     if moving and loaded.target_motion is None:
         raise BadInput(f"{spec}: target_motion: --moving needs a target_motion in the spec")
-    work = make_jobs(loaded, names, list(_floats(noise)), starts, moving)
+    out = Path(out_dir) if out_dir else Path(loaded.log.dir) / f"bench-{loaded.name}"
+    log_dir = str((out / "logs").resolve()) if logs and not moving else ""
+    work = make_jobs(loaded, names, list(_floats(noise)), starts, moving, log_dir)
     with click.progressbar(length=len(work), label="bench", file=sys.stderr,
                            hidden=not sys.stderr.isatty()) as bar:
         trials = run_jobs(work, jobs=jobs, scheduler=scheduler, progress=bar.update)
     click.echo(table(trials, moving))
-    out = Path(out_dir) if out_dir else Path(loaded.log.dir) / f"bench-{loaded.name}"
     out.mkdir(parents=True, exist_ok=True)
     write_csv(trials, out / "results.csv")
     (out / "summary.md").write_text(

@@ -32,14 +32,16 @@ def result_metadata(result: RunResult) -> dict[str, str]:
 
 def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
                on_move: Callable[[Move], None] | None = None,
-               stop_requested: Callable[[], bool] | None = None) -> RunResult:
+               stop_requested: Callable[[], bool] | None = None,
+               **run_options) -> RunResult:
     """Run ``spec`` writing every move to ``path``.
 
     ``stop_requested`` is asked after every move (the CLI answers it from SIGINT and SIGTERM,
     so a signal never lands in the middle of writing a record); a KeyboardInterrupt is
     handled too. Either ends the run with status ``interrupted`` and a finished, readable file.
+    ``run_options`` go to :class:`~uvs.run.Run` (a bench's start pose and noise).
     """
-    run = Run(spec, render=True)
+    run = Run(spec, render=True, **run_options)
     meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
             "method": spec.servo.method, "robot": spec.robot.model,
             "command_line": command_line,
