@@ -146,7 +146,7 @@ def _matrix(pose: dict[str, Any]) -> np.ndarray:
 
 
 def _floats(a: np.ndarray | None) -> list[float]:
-    return [] if a is None else [float(x) for x in np.asarray(a, float).ravel()]
+    return [] if a is None else np.asarray(a, float).ravel().tolist()
 
 
 class RunLog:
@@ -235,7 +235,8 @@ class RunLog:
         self._json("/servo/omega", seq, ns, {"timestamp": ts, "move": seq, "labels": self.labels,
                                              "omega": _floats(move.omega),
                                              "norm": move.omega_norm,
-                                             "points": [p.tolist() for p in move.points]})
+                                             "points": [np.asarray(p, float).tolist()
+                                                        for p in move.points]})
         jac = move.jacobian
         upd = move.updated_column
         self._json("/servo/jacobian", seq, ns, {
