@@ -216,3 +216,17 @@ def test_typescript_reference_reader_agrees(default_log):
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout) == read_log(path).counts
+
+
+def test_raw_image_encoding_parses_as_the_library_message():
+    from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+
+    from uvs.log import raw_image
+
+    img = np.random.default_rng(0).integers(0, 255, (48, 64)).astype(np.uint8)
+    parsed = RawImage()
+    parsed.ParseFromString(raw_image(img, 123_456_789_012))
+    ref = RawImage(frame_id="camera", width=64, height=48, encoding="mono8", step=64,
+                   data=img.tobytes())
+    ref.timestamp.FromNanoseconds(123_456_789_012)
+    assert parsed == ref
