@@ -168,7 +168,7 @@ def raw_image(image: np.ndarray, ns: int) -> bytes:
     msg.timestamp.FromNanoseconds(ns)
     pixels = np.ascontiguousarray(image, np.uint8)
     return b"".join((msg.SerializeToString(), b"\x32", _varint(pixels.nbytes),
-                     memoryview(pixels).cast("B")))
+                     pixels.data.cast("B")))
 
 
 class RunLog:
