@@ -257,22 +257,23 @@ class Controller:
 
         Moves are chained (each column from consecutive measurements); ``sign`` alternates
         between calls so that the calibration moves do not add up to a drift. Where the change
-        a move caused is under NOISE_MARGIN times the measured noise, the axis moves on by twice
-        as much (up to its step limit) and the column is taken over the whole run of moves: a
-        column below the noise is noise.
+        a move caused is under NOISE_MARGIN times the measured noise, the axis moves back by
+        twice as much (up to its step limit), past where it started, and the column is taken
+        from that larger move: a column below the noise is noise, and alternating signs keep
+        the camera within a third of the last move of its start.
         """
         n = self.last.omega.size
         jac = np.zeros((n, len(self.axes))) if self.jacobian is None else self.jacobian.copy()
         self.jacobian = jac
         for col, j in enumerate(self.axes):
             delta = sign * self.perturbation[j] * scale
-            before = self.last.omega
             total = 0.0
             while True:
+                before = self.last.omega
                 total += delta
 
-                def update(meas: Measurement, col=col, j=j, total=total, before=before) -> int:
-                    jac[:, col] = (meas.omega - before) / total
+                def update(meas: Measurement, col=col, j=j, delta=delta, before=before) -> int:
+                    jac[:, col] = (meas.omega - before) / delta
                     return j
 
                 cmd = np.zeros(self.actuators.count)
@@ -280,9 +281,9 @@ class Controller:
                 yield from self.move(cmd, "calibration", axis=j, update=update)
                 effect = float(np.linalg.norm((self.last.omega - before)[self.rows]))
                 if effect >= NOISE_MARGIN * self.noise_norm \
-                        or abs(total + 2 * delta) > self.step_limit[j]:
+                        or abs(total - 2 * delta) > self.step_limit[j]:
                     break
-                delta *= 2.0
+                delta *= -2.0  # back past the start: the excursion stays a third of the move
             self.adapt(j, jac[:, col])
         return jac
 
