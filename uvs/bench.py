@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from uvs.camera import depths
+from uvs.camera import depths, project
 from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.run import Run, run_spec
 from uvs.spec import Spec
@@ -55,8 +55,6 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
         if not all(np.all(depths(lm.world_vertices(), pose) > 0) for lm in landmarks):
             continue
         if spec.camera.field_of_view == "bounded":
-            from uvs.camera import project
-
             uv = np.vstack([project(lm.world_vertices(), pose, intr) for lm in landmarks])
             if np.any(uv < 0) or np.any(uv > [intr.width - 1, intr.height - 1]):
                 continue

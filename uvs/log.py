@@ -14,7 +14,6 @@ from __future__ import annotations
 import io
 import json
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -542,10 +541,3 @@ def repair(src: str | Path, dst: str | Path) -> int:
 
 def utc_stamp() -> str:
     return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
-
-
-def iter_topics(path: str | Path) -> Iterator[str]:
-    """Topic of every message, in file order (for checks)."""
-    msgs, _t, _a, _m = _raw_records(Path(path))
-    for item in msgs:
-        yield item[1].topic
