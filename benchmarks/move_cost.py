@@ -1,5 +1,8 @@
 """Cost of one move split into render, features + controller, and logging; prints medians.
 
+The log share is logging's part of a whole move's time (render + features + servo + log,
+including the run's final flush and summary); issue 4 asks for at most a third.
+
     python benchmarks/move_cost.py [--spec experiments/fig3a.yaml] [--repeats 5]
 """
 
@@ -39,14 +42,15 @@ def once(spec, text, method: str) -> dict[str, float]:
             t_render += t1 - t0
             t_log += t2 - t1
             moves += 1
-        total = time.perf_counter() - start
         t0 = time.perf_counter()
         log.close({"status": "done"}, moves)
         t_log += time.perf_counter() - t0
+        total = time.perf_counter() - start
         size = (Path(tmp) / "x.mcap").stat().st_size
     rest = total - t_render - t_log
     return {"moves": moves, "render_ms": 1e3 * t_render / moves, "log_ms": 1e3 * t_log / moves,
-            "servo_ms": 1e3 * rest / moves, "moves_per_s": moves / (total + 1e-12),
+            "servo_ms": 1e3 * rest / moves, "log_share": t_log / (total + 1e-12),
+            "moves_per_s": moves / (total + 1e-12),
             "bytes_per_move": size / moves}
 
 
@@ -63,12 +67,14 @@ def main() -> None:
           f"{spec.camera.resolution[0]} x {spec.camera.resolution[1]}, logging on")
     # with contours the render is part of the measurement (features+servo column)
     print(f"{'method':13} {'moves':>6} {'render ms':>9} {'features+servo ms':>17} "
-          f"{'log ms':>7} {'moves/s':>8} {'kB/move':>8}   (medians of {args.repeats} runs)")
+          f"{'log ms':>7} {'log share':>9} {'moves/s':>8} {'kB/move':>8}   "
+          f"(medians of {args.repeats} runs)")
     for method in ("calibration", "perturbation", "broyden"):
         rows = [once(spec, text, method) for _ in range(args.repeats)]
         med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
         print(f"{method:13} {med['moves']:6.0f} {med['render_ms']:9.3f} {med['servo_ms']:17.3f} "
-              f"{med['log_ms']:7.3f} {med['moves_per_s']:8.0f} {med['bytes_per_move'] / 1e3:8.2f}")
+              f"{med['log_ms']:7.3f} {100 * med['log_share']:8.1f}% {med['moves_per_s']:8.0f} "
+              f"{med['bytes_per_move'] / 1e3:8.2f}")
 
 
 if __name__ == "__main__":

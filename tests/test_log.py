@@ -12,7 +12,8 @@ from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
 from uvs.cli import main
-from uvs.log import quaternion, read_log, repair
+from uvs.log import RunLog, quaternion, read_log, repair
+from uvs.records import Move
 from uvs.run import Run
 from uvs.session import logged_run
 from uvs.spec import load_spec
@@ -230,3 +231,62 @@ def test_raw_image_encoding_parses_as_the_library_message():
                    data=img.tobytes())
     ref.timestamp.FromNanoseconds(123_456_789_012)
     assert parsed == ref
+
+
+def _moves(n: int) -> list[Move]:
+    """``n`` small synthetic moves with an image each (seeded)."""
+    rng = np.random.default_rng(4)
+    out = []
+    for k in range(1, n + 1):
+        image = np.zeros((48, 64), np.uint8)
+        image[10:20 + k % 7, 5:30] = 200
+        out.append(Move(move=k, kind="step", command=rng.normal(size=6),
+                        omega=rng.normal(size=6), step_limit=np.ones(6), axis=k % 6,
+                        jacobian=rng.normal(size=(6, 6)), jacobian_axes=tuple(range(6)),
+                        cam2world=np.eye(4), target2world=np.eye(4), image=image))
+    return out
+
+
+def _run_log(path: Path) -> RunLog:
+    return RunLog(path, "name: t\n", {}, "broyden", tuple("abcdef"), [f"w{i}" for i in range(6)])
+
+
+def test_messages_written_during_a_background_flush_keep_their_order(tmp_path, monkeypatch):
+    log = _run_log(tmp_path / "slow.mcap")
+    real_flush = log._writer.flush
+
+    def slow_flush():  # a slow disk: the next moves arrive while the chunk is in flight
+        time.sleep(0.05)
+        real_flush()
+
+    monkeypatch.setattr(log._writer, "flush", slow_flush)
+    moves, waited = _moves(35), []
+    for move in moves:
+        log.write(move)
+        waited.append(len(log._pending))
+    log.close({"status": "converged", "reason": "test"}, len(moves))
+    assert max(waited) > 0  # the pending path was taken
+    data = read_log(tmp_path / "slow.mcap")
+    assert not data.truncated and [m.move for m in data.moves] == list(range(1, 36))
+    for back, written in zip(data.moves, moves, strict=True):
+        np.testing.assert_array_equal(back.omega, written.omega)
+        np.testing.assert_array_equal(back.image, written.image)
+    with open(tmp_path / "slow.mcap", "rb") as fh:  # file order: each topic's sequences ascend
+        seqs: dict[str, list[int]] = {}
+        for _s, channel, message in make_reader(fh).iter_messages(log_time_order=False):
+            seqs.setdefault(channel.topic, []).append(message.sequence)
+    assert seqs["/camera/image"] == list(range(1, 36)) == seqs["/servo/jacobian"]
+
+
+def test_a_failed_background_flush_is_raised(tmp_path, monkeypatch):
+    log = _run_log(tmp_path / "full.mcap")
+
+    def full_disk():
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(log._writer, "flush", full_disk)
+    with pytest.raises(OSError, match="No space left"):  # at the next write, not lost
+        for move in _moves(30):
+            log.write(move)
+    log.close()  # the file is still finished and closed
+    assert log.closed and len(read_log(tmp_path / "full.mcap").moves) >= 10

@@ -14,6 +14,7 @@ from __future__ import annotations
 import io
 import json
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -171,7 +172,7 @@ def raw_image(image: np.ndarray, ns: int) -> bytes:
 
 
 class RunLog:
-    """Writes one run to an MCAP file; use as a context manager or call :meth:`close`."""
+    """Writes one run to an MCAP file; call :meth:`close` at the end (also after an error)."""
 
     def __init__(self, path: str | Path, spec_text: str, run_meta: dict[str, str],
                  method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
@@ -203,16 +204,46 @@ class RunLog:
         self._writer.add_attachment(0, 0, "spec.yaml", "application/yaml",
                                     spec_text.encode("utf-8"))
         self._since_flush = 0
+        # A chunk is compressed and written by one background thread: zstd releases the GIL, so
+        # it overlaps the next move's rendering and control. Until it is done the writer is
+        # not touched; messages wait in ``_pending`` (in order) and are added afterwards.
+        self._flusher = ThreadPoolExecutor(1, thread_name_prefix="uvs-log-flush")
+        self._flushing: Future | None = None
+        self._pending: list[tuple[int, int, bytes, int]] = []
         self._target_key: bytes = b""
         self._target_pose: dict[str, Any] = {}
         self.closed = False
 
+    def _add(self, topic: str, seq: int, ns: int, data: bytes) -> None:
+        if self._flushing is not None:
+            if not self._flushing.done():
+                self._pending.append((self._channels[topic], ns, data, seq))
+                return
+            self._end_flush()
+        self._writer.add_message(self._channels[topic], ns, data, ns, sequence=seq)
+
     def _json(self, topic: str, seq: int, ns: int, payload: dict[str, Any]) -> None:
-        self._writer.add_message(self._channels[topic], ns, _dumps(payload), ns, sequence=seq)
+        self._add(topic, seq, ns, _dumps(payload))
 
     def _image(self, topic: str, seq: int, ns: int, image: np.ndarray) -> None:
-        self._writer.add_message(self._channels[topic], ns, raw_image(image, ns), ns,
-                                 sequence=seq)
+        self._add(topic, seq, ns, raw_image(image, ns))
+
+    def _end_flush(self) -> None:
+        """Wait for the chunk in flight (re-raising its error), then add what waited."""
+        if self._flushing is None:
+            return
+        flushing, self._flushing = self._flushing, None
+        try:
+            flushing.result()
+        finally:  # what waited is kept even when the chunk could not be written
+            for channel, ns, data, seq in self._pending:
+                self._writer.add_message(channel, ns, data, ns, sequence=seq)
+            self._pending.clear()
+
+    def _flush(self) -> None:
+        self._end_flush()  # at most one chunk in flight
+        self._flushing = self._flusher.submit(self._writer.flush)
+        self._since_flush = 0
 
     def write_scene(self, landmarks: list[np.ndarray], target_image: np.ndarray | None,
                     target_points: list[np.ndarray] | None = None) -> None:
@@ -278,8 +309,7 @@ class RunLog:
                 self.log("warning", f"move {seq}: {move.robot_note}", seq)
         self._since_flush += 1
         if self._since_flush >= FLUSH_EVERY:
-            self._writer.flush()
-            self._since_flush = 0
+            self._flush()
 
     def log(self, level: str, message: str, move: int = 0) -> None:
         """A foxglove.Log message at ``move``."""
@@ -288,15 +318,23 @@ class RunLog:
                                       "message": message, "name": "uvs", "file": "", "line": 0})
 
     def close(self, result: dict[str, str] | None = None, moves: int = 0) -> None:
+        """Finish the file (result metadata, summary); the stream is closed even on an error."""
         if self.closed:
             return
-        if result is not None:
-            self.log("info" if result.get("status") == "converged" else "warning",
-                     f"{result.get('status')}: {result.get('reason')}", moves)
-            self._writer.add_metadata("uvs.result", result)
-        self._writer.finish()
-        self._stream.close()
         self.closed = True
+        try:
+            if result is not None:
+                self.log("info" if result.get("status") == "converged" else "warning",
+                         f"{result.get('status')}: {result.get('reason')}", moves)
+            try:
+                self._end_flush()
+            finally:
+                self._flusher.shutdown()
+            if result is not None:
+                self._writer.add_metadata("uvs.result", result)
+            self._writer.finish()
+        finally:
+            self._stream.close()
 
 
 class FieldLog:
