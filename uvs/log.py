@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -107,33 +108,34 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
-def quaternion(rotation: np.ndarray) -> np.ndarray:
-    """(x, y, z, w) unit quaternion of a (3, 3) rotation (Shepperd's method).
+def quaternion(rotation: np.ndarray) -> list[float]:
+    """(x, y, z, w) unit quaternion of a (3, 3) rotation (Shepperd's method), in plain floats.
 
-    scipy's Rotation.from_matrix costs 65 us a call here, more than the rest of a pose message.
+    scipy's Rotation.from_matrix costs 65 us a call here; on numpy scalars this took 2.8 us,
+    on floats 1.1 us, and plain floats also encode faster than numpy's.
     """
-    m = rotation
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    (a, b, c), (d, e, f), (g, h, i) = np.asarray(rotation, float).tolist()
+    tr = a + e + i
     if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(h - f) / s, (c - g) / s, (d - b) / s, s / 4]
+    elif a > e and a > i:
+        s = 2.0 * math.sqrt(1.0 + a - e - i)
+        q = [s / 4, (b + d) / s, (c + g) / s, (h - f) / s]
+    elif e > i:
+        s = 2.0 * math.sqrt(1.0 + e - a - i)
+        q = [(b + d) / s, s / 4, (f + h) / s, (c - g) / s]
     else:
-        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
-    out = np.array(q, float)
-    return out / np.linalg.norm(out)
+        s = 2.0 * math.sqrt(1.0 + i - a - e)
+        q = [(c + g) / s, (f + h) / s, s / 4, (d - b) / s]
+    n = math.sqrt(sum(v * v for v in q))
+    return [v / n for v in q]
 
 
 def _pose(cam2world: np.ndarray) -> dict[str, Any]:
     q = quaternion(cam2world[:3, :3])
-    t = cam2world[:3, 3]
-    return {"position": {"x": t[0], "y": t[1], "z": t[2]},
+    x, y, z = cam2world[:3, 3].tolist()
+    return {"position": {"x": x, "y": y, "z": z},
             "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]}}
 
 
