@@ -1,3 +1,4 @@
+import json
 import os
 import signal
 import subprocess
@@ -290,3 +291,19 @@ def test_a_failed_background_flush_is_raised(tmp_path, monkeypatch):
             log.write(move)
     log.close()  # the file is still finished and closed
     assert log.closed and len(read_log(tmp_path / "full.mcap").moves) >= 10
+
+
+def test_lost_landmark_logs_null_and_reads_back_nan(tmp_path):
+    log = _run_log(tmp_path / "lost.mcap")
+    move = _moves(1)[0]
+    log.write(Move(**{**move.__dict__, "omega": np.full(6, np.nan), "kind": "lost"}))
+    log.close()
+
+    def no_constants(name):
+        raise ValueError(f"not JSON: {name}")
+
+    with open(tmp_path / "lost.mcap", "rb") as fh:  # strict JSON everywhere (no NaN literal)
+        for _s, channel, message in make_reader(fh).iter_messages():
+            if channel.message_encoding == "json":
+                json.loads(message.data, parse_constant=no_constants)
+    assert np.isnan(read_log(tmp_path / "lost.mcap").moves[0].omega).all()
