@@ -13,7 +13,8 @@ from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
 from uvs.cli import main
-from uvs.log import RunLog, quaternion, read_log, repair
+from uvs.geometry import quaternion
+from uvs.log import RunLog, read_log, repair
 from uvs.records import Move
 from uvs.run import Run
 from uvs.session import logged_run

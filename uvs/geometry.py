@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -67,3 +69,27 @@ def rotation_angle_deg(a2world: np.ndarray, b2world: np.ndarray) -> float:
 def position_error(a2world: np.ndarray, b2world: np.ndarray) -> float:
     """Distance between two poses' origins."""
     return float(np.linalg.norm(a2world[:3, 3] - b2world[:3, 3]))
+
+
+def quaternion(rotation: np.ndarray) -> list[float]:
+    """(x, y, z, w) unit quaternion of a (3, 3) rotation (Shepperd's method), in plain floats.
+
+    scipy's Rotation.from_matrix costs 65 us a call (the log needs one a move); on numpy
+    scalars this took 2.8 us, on floats 1.1 us, and plain floats also encode faster.
+    """
+    (a, b, c), (d, e, f), (g, h, i) = np.asarray(rotation, float).tolist()
+    tr = a + e + i
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(h - f) / s, (c - g) / s, (d - b) / s, s / 4]
+    elif a > e and a > i:
+        s = 2.0 * math.sqrt(1.0 + a - e - i)
+        q = [s / 4, (b + d) / s, (c + g) / s, (h - f) / s]
+    elif e > i:
+        s = 2.0 * math.sqrt(1.0 + e - a - i)
+        q = [(b + d) / s, s / 4, (f + h) / s, (c - g) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + i - a - e)
+        q = [(c + g) / s, (f + h) / s, s / 4, (d - b) / s]
+    n = math.sqrt(sum(v * v for v in q))
+    return [v / n for v in q]

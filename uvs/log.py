@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -30,6 +29,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 from scipy.spatial.transform import Rotation
 
 from uvs.errors import UvsError
+from uvs.geometry import quaternion
 from uvs.records import Move
 
 SIM_STEP_NS = 100_000_000  # simulated time per move: 0.1 s
@@ -109,30 +109,6 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
 
-def quaternion(rotation: np.ndarray) -> list[float]:
-    """(x, y, z, w) unit quaternion of a (3, 3) rotation (Shepperd's method), in plain floats.
-
-    scipy's Rotation.from_matrix costs 65 us a call here; on numpy scalars this took 2.8 us,
-    on floats 1.1 us, and plain floats also encode faster than numpy's.
-    """
-    (a, b, c), (d, e, f), (g, h, i) = np.asarray(rotation, float).tolist()
-    tr = a + e + i
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = [(h - f) / s, (c - g) / s, (d - b) / s, s / 4]
-    elif a > e and a > i:
-        s = 2.0 * math.sqrt(1.0 + a - e - i)
-        q = [s / 4, (b + d) / s, (c + g) / s, (h - f) / s]
-    elif e > i:
-        s = 2.0 * math.sqrt(1.0 + e - a - i)
-        q = [(b + d) / s, s / 4, (f + h) / s, (c - g) / s]
-    else:
-        s = 2.0 * math.sqrt(1.0 + i - a - e)
-        q = [(c + g) / s, (f + h) / s, s / 4, (d - b) / s]
-    n = math.sqrt(sum(v * v for v in q))
-    return [v / n for v in q]
-
-
 def _pose(cam2world: np.ndarray) -> dict[str, Any]:
     q = quaternion(cam2world[:3, :3])
     x, y, z = cam2world[:3, 3].tolist()
@@ -174,6 +150,29 @@ def raw_image(image: np.ndarray, ns: int) -> bytes:
                      pixels.data.cast("B")))
 
 
+def _open(path: Path, meta: dict[str, str],
+          chunk_size: int = 1024 * 1024) -> tuple[Any, Writer, int]:
+    """The file, a started zstd Writer and the id of the foxglove.RawImage schema.
+
+    Chunk CRCs off: crc32 of a 300 kB image cost 115 us, the largest single cost of logging a
+    move (benchmarks/move_cost.py); MCAP reads a zero CRC as "not computed".
+    ``chunk_size`` is a ceiling: a run log cuts its chunks by explicit flushes.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    stream = open(path, "wb")  # noqa: SIM115 - closed by the log's close()
+    writer = Writer(stream, compression=CompressionType.ZSTD, chunk_size=chunk_size,
+                    enable_crcs=False)
+    writer.start(profile="", library=f"uvs {meta.get('uvs_version', '')}")
+    image_schema = writer.register_schema(
+        "foxglove.RawImage", "protobuf", build_file_descriptor_set(RawImage).SerializeToString())
+    return stream, writer, image_schema
+
+
+def _add_meta_and_spec(writer: Writer, name: str, meta: dict[str, str], spec_text: str) -> None:
+    writer.add_metadata(name, meta)
+    writer.add_attachment(0, 0, "spec.yaml", "application/yaml", spec_text.encode("utf-8"))
+
+
 class RunLog:
     """Writes one run to an MCAP file; call :meth:`close` at the end (also after an error)."""
 
@@ -181,13 +180,7 @@ class RunLog:
                  method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
                  joint_names: tuple[str, ...] = (), links=None):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._stream = open(self.path, "wb")  # noqa: SIM115 - closed in close()
-        # Chunk CRCs off: crc32 of a 300 kB image costs 115 us here, the largest single cost of
-        # logging a move (benchmarks/move_cost.py); MCAP reads a zero CRC as "not computed".
-        self._writer = Writer(self._stream, compression=CompressionType.ZSTD,
-                              chunk_size=8 * 1024 * 1024, enable_crcs=False)
-        self._writer.start(profile="", library=f"uvs {run_meta.get('uvs_version', '')}")
+        self._stream, self._writer, image_schema = _open(self.path, run_meta, 8 * 1024 * 1024)
         self.method, self.names, self.labels = method, actuator_names, omega_labels
         # joint names and a function joints -> (L, 3) link origins, for robots with joints
         self.joint_names, self.links = joint_names, links
@@ -197,15 +190,10 @@ class RunLog:
         for topic, schema in TOPICS.items():
             self._channels[topic] = self._writer.register_channel(topic, "json",
                                                                   schema_ids[schema])
-        image_schema = self._writer.register_schema(
-            "foxglove.RawImage", "protobuf",
-            build_file_descriptor_set(RawImage).SerializeToString())
         for topic in IMAGE_TOPICS:
             self._channels[topic] = self._writer.register_channel(topic, "protobuf",
                                                                   image_schema)
-        self._writer.add_metadata("uvs.run", run_meta)
-        self._writer.add_attachment(0, 0, "spec.yaml", "application/yaml",
-                                    spec_text.encode("utf-8"))
+        _add_meta_and_spec(self._writer, "uvs.run", run_meta, spec_text)
         self._since_flush = 0
         # A chunk is compressed and written by one background thread: zstd releases the GIL, so
         # it overlaps the next move's rendering and control. Until it is done the writer is
@@ -347,21 +335,13 @@ class FieldLog:
 
     def __init__(self, path: str | Path, spec_text: str, meta: dict[str, str]):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._stream = open(self.path, "wb")  # noqa: SIM115 - closed in close()
-        self._writer = Writer(self._stream, compression=CompressionType.ZSTD, enable_crcs=False)
-        self._writer.start(profile="", library=f"uvs {meta.get('uvs_version', '')}")
+        self._stream, self._writer, image_schema = _open(self.path, meta)
         schema = self._writer.register_schema("uvs.FieldSample", "jsonschema", json.dumps(
             _obj({"index": {"type": "array", "items": _INT}, "pose": _POSE, "omega": _ARR,
                   "jacobian": _ARR, "rows": _INT, "cols": _INT, "movement": _ARR})).encode())
         self._sample = self._writer.register_channel("/field/sample", "json", schema)
-        image_schema = self._writer.register_schema(
-            "foxglove.RawImage", "protobuf",
-            build_file_descriptor_set(RawImage).SerializeToString())
         self._image = self._writer.register_channel("/camera/image", "protobuf", image_schema)
-        self._writer.add_metadata("uvs.field", meta)
-        self._writer.add_attachment(0, 0, "spec.yaml", "application/yaml",
-                                    spec_text.encode("utf-8"))
+        _add_meta_and_spec(self._writer, "uvs.field", meta, spec_text)
         self._seq = 0
 
     def write(self, index, cam2world: np.ndarray, omega: np.ndarray, jacobian: np.ndarray,
