@@ -79,10 +79,9 @@ def test_one_controller_for_both_robots(experiments):
     arm = Run(load_spec(experiments / "fig4.yaml")[0], render=False)
     assert type(flyer.controller) is type(arm.controller) is Controller
     # the servo package never imports a robot: it sees actuator names and kinds only
-    import uvs.servo.controller as ctl
-    import uvs.servo.estimators as est
-    for module in (ctl, est):
-        assert "robots" not in Path(module.__file__).read_text()
+    servo = Path(Controller.__module__.replace(".", "/")).parent
+    for source in (Path(__file__).parents[1] / servo).rglob("*.py"):
+        assert "robots" not in source.read_text(), source
 
 
 @pytest.mark.parametrize("name", ["fig4", "fig4-cartesian"])

@@ -9,6 +9,7 @@ import numpy as np
 from uvs.records import Actuators, Measurement
 from uvs.run import Run, run_spec
 from uvs.servo import Controller, ServoConfig
+from uvs.servo.sweep import calibrate
 from uvs.spec import load_spec
 
 
@@ -37,7 +38,7 @@ def test_calibration_jacobian_matches_finite_differences(experiments):
     c = run.controller
     c.last = run.scene.measure(run.robot.cam2world)
     c.rows = np.arange(c.last.omega.size)
-    gen = c.calibrate(1.0, scale=0.01)  # perturbations of 0.001 units, 0.005 degrees
+    gen = calibrate(c, 1.0, scale=0.01)  # perturbations of 0.001 units, 0.005 degrees
     try:
         while True:
             next(gen)
@@ -57,17 +58,24 @@ def test_default_converges(experiments):
     assert result.outcome.moves <= 80
 
 
+SERVO_MODULES = ["uvs.servo", "uvs.servo.methods"] + [
+    f"uvs.servo.{name}" for name in ("config", "limits", "noise", "loop", "sweep", "fixation",
+                                     "settle", "controller")] + [
+    f"uvs.servo.methods.{name}" for name in ("calibration", "perturbation", "broyden")]
+
+
 def test_controller_sees_no_ground_truth():
     # Structural: built from a measurement and an actuation function only ...
     params = list(inspect.signature(Controller).parameters)
-    assert params == ["measure", "actuate", "actuators", "config", "calibrated_camera"]
+    # (the layout says where each parameter sits in omega: no ground truth)
+    assert params == ["measure", "actuate", "actuators", "config", "calibrated_camera", "layout"]
     # ... and its modules import nothing that knows the world.
-    for module in ("uvs.servo.controller", "uvs.servo.estimators", "uvs.servo.config"):
+    for module in SERVO_MODULES:
         tree = ast.parse(inspect.getsource(importlib.import_module(module)))
         imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-        allowed = {"__future__", "collections.abc", "dataclasses", "numpy", "uvs.records",
-                   "uvs.servo.config", "uvs.servo.controller", "uvs.servo.estimators"}
+        allowed = {"__future__", "collections.abc", "dataclasses", "functools", "numpy",
+                   "uvs.records", "uvs.layout", *SERVO_MODULES}
         assert imported <= allowed, (module, imported - allowed)
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-LABELS = ("div", "curl", "def1", "def2", "tx", "ty")
+from uvs.layout import AFFINE as LABELS  # noqa: F401 - the names of one block
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,3 @@ def affine_from_invariants(omega: np.ndarray, width: float) -> Affine:
     m = np.eye(2) + 0.5 * np.array([[div + def1, def2 - curl], [def2 + curl, div - def1]])
     return Affine(matrix=m, translation=np.array([tx, ty]) * width)
 
-
-def labels(n_landmarks: int) -> list[str]:
-    """Names of the 6n entries of omega: ``L0.div`` ... ``L{n-1}.ty``."""
-    return [f"L{i}.{name}" for i in range(n_landmarks) for name in LABELS]

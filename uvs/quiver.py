@@ -18,7 +18,8 @@ from uvs.geometry import invert, look_at, transform
 from uvs.landmarks import Landmark
 from uvs.robots.free_flyer import FreeFlyer
 from uvs.run import make_scene
-from uvs.servo import Controller
+from uvs.servo.loop import ServoLoop
+from uvs.servo.sweep import calibrate
 from uvs.sim import Scene
 from uvs.spec import Spec
 
@@ -112,17 +113,17 @@ def sample_at(spec: Spec, scene: Scene, index, pose: np.ndarray,
         scene.contours.previous = None  # each grid pose is a fresh view: match by signature
     config = replace(spec.servo_config(), method="calibration", fixation=False,
                      noise_samples=1, adaptive=False)
-    controller = Controller(lambda: scene.measure(flyer.cam2world), flyer.actuate,
-                            flyer.actuators, config)
+    layout = spec.layout()
+    controller = ServoLoop(lambda: scene.measure(flyer.cam2world), flyer.actuate,
+                           flyer.actuators, config, layout)
     first = scene.measure(flyer.cam2world)
     nan3 = np.full(3, np.nan)
     if not first:
-        return Sample(index, pose, np.full(6 * len(scene.landmarks), np.nan),
-                      np.full((6 * len(scene.landmarks), 6), np.nan), nan3)
+        return Sample(index, pose, layout.missing(), layout.missing(flyer.actuators.count), nan3)
     image = scene.last_image if keep_image else None
     controller.last = first
-    controller.rows = np.arange(first.omega.size)
-    sweep = controller.calibrate(1.0)
+    controller.rows = layout.servoed_rows(fixation=False)
+    sweep = calibrate(controller, 1.0)
     try:
         while True:
             next(sweep)

@@ -79,7 +79,7 @@ class Run:
             measure=lambda: self.scene.measure(self.robot.cam2world),
             actuate=self._actuate,
             actuators=self.robot.actuators, config=spec.servo_config(),
-            calibrated_camera=calibrated)
+            calibrated_camera=calibrated, layout=spec.layout())
         self.path_length = 0.0
         self.result: RunResult | None = None
 

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from uvs import __version__
-from uvs.features import labels
 from uvs.log import RunLog, utc_stamp
 from uvs.records import Move
 from uvs.robots.scorbot import JOINT_NAMES, ScorbotER7, link_frames
@@ -56,7 +55,7 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             frames = link_frames(joints)
             return np.array([f[:3, 3] for f in frames] + [(frames[-1] @ mount)[:3, 3]])
     log = RunLog(path, spec_text, meta, spec.servo.method, run.robot.actuators.names,
-                 labels(len(spec.landmarks)), joint_names, links)
+                 spec.layout().labels(), joint_names, links)
     result: RunResult | None = None
     try:
         scene = run.scene

@@ -21,6 +21,7 @@ from uvs.camera import Intrinsics, depths
 from uvs.errors import SpecError
 from uvs.geometry import euler_to_matrix, look_at, transform
 from uvs.landmarks import Landmark, preset_vertices
+from uvs.layout import FeatureLayout
 from uvs.moments import affine_from_moments, polygon_moments
 from uvs.servo.config import ServoConfig
 
@@ -243,6 +244,10 @@ class Spec(Strict):
         return [Landmark(lm.polygon(),
                          transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float)))
                 for lm in self.landmarks]
+
+    def layout(self) -> FeatureLayout:
+        """Where each landmark's appearance parameters sit in omega."""
+        return FeatureLayout(len(self.landmarks))
 
     def intrinsics(self) -> Intrinsics:
         w, h = self.camera.resolution

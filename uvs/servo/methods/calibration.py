@@ -1,0 +1,26 @@
+"""``calibration``: calibrate every axis by deliberate moves, step by ``-pinv(L) omega``, repeat."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+from uvs.records import Move
+from uvs.servo.fixation import Fixation
+from uvs.servo.loop import ServoLoop
+from uvs.servo.noise import NOISE_MARGIN
+from uvs.servo.sweep import calibrate
+
+
+def calibration(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
+    """Calibrate every axis, step, repeat; near the noise floor the last estimate is kept:
+    a sweep whose moves must stand out of the noise would carry the camera away again."""
+    sign = 1.0
+    jac = None
+    while True:
+        yield from fix.fixate(c)
+        if jac is None or c.noise_norm == 0 or c.norm() > NOISE_MARGIN * c.noise_norm:
+            jac = yield from calibrate(c, sign)
+            sign = -sign
+        cmd, _fix_part = fix.step_command(c, c.limit(c.solve(jac)), jac)
+        yield from c.move(cmd, "step")
+        c.end_cycle()

@@ -1,0 +1,52 @@
+"""Measurement noise: its floor measured at rest, and the step that does not chase it."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+NOISE_MARGIN = 10.0  # a deliberate move's effect should be this many times the noise
+SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 2)): Robbins-Monro
+
+
+@dataclass(frozen=True)
+class NoiseFloor:
+    """``per_entry`` std of each entry of omega; ``norm`` its 2-norm: the |omega| to expect
+    at the target."""
+
+    per_entry: np.ndarray
+    norm: float
+
+
+def measure_noise(samples: Sequence[np.ndarray], tolerance: float) -> NoiseFloor:
+    """The noise floor from repeated measurements at rest; below a thousandth of the
+    tolerance it is rounding, not noise, and counts as zero."""
+    per_entry = np.std(samples, axis=0, ddof=1) if len(samples) > 1 \
+        else np.zeros_like(samples[0])
+    norm = float(np.linalg.norm(per_entry))
+    if norm < 1e-3 * tolerance:
+        return NoiseFloor(np.zeros_like(per_entry), 0.0)
+    return NoiseFloor(per_entry, norm)
+
+
+def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,
+          noise_norm: float) -> np.ndarray:
+    """Least-squares move that nulls ``omega``: ``-pinv(jac) omega``.
+
+    With measurement noise, damped (Tikhonov) in axis units normalised by ``scale`` (the
+    perturbation sizes), with damping equal to the noise in |omega|: directions whose effect is
+    lost in the noise are not chased, where a plain pseudo-inverse amplifies the noise into
+    large moves. Noise-free this is exactly ``-pinv(jac) omega``.
+    """
+    if noise_norm <= 0:
+        return -np.linalg.pinv(jac) @ omega
+    u, sv, vt = np.linalg.svd(jac * scale, full_matrices=False)
+    gain = sv / (sv ** 2 + noise_norm ** 2)
+    return -scale * (vt.T @ (gain * (u.T @ omega)))
+
+
+def settle_gain(k: int) -> float:
+    """Gain of the k-th averaging move at the noise floor (stochastic approximation)."""
+    return min(1.0, SETTLE_GAIN / (k + 2.0))

@@ -1,0 +1,78 @@
+"""Deliberate moves: the calibration sweep that estimates the Jacobian column by column, and
+the size of a deliberate move, which follows the remaining error."""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+
+import numpy as np
+
+from uvs.records import Measurement, Move
+from uvs.servo.loop import ServoLoop
+from uvs.servo.noise import NOISE_MARGIN
+
+
+def error_scale(loop: ServoLoop) -> float:
+    """Fraction by which perturbations shrink: the remaining error, within limits."""
+    return float(np.clip(loop.norm() / loop.omega0, loop.config.min_perturbation, 1.0))
+
+
+def perturbation_size(loop: ServoLoop, axis: int, column: np.ndarray | None = None,
+                      fraction: float = 0.3) -> float:
+    """Size of a deliberate move along ``axis`` that follows the remaining error.
+
+    With a column estimate, the move whose predicted appearance change is ``fraction`` of
+    the current |omega|; without one, the spec's size scaled by the remaining error; always
+    between ``min_perturbation`` times the spec's size and the spec's size.
+    """
+    spec_size = loop.perturbation[axis]
+    size = spec_size * error_scale(loop)
+    if column is not None:
+        gain = float(np.linalg.norm(column[loop.rows]))
+        if gain > 0:
+            size = min(spec_size, fraction * loop.norm() / gain)
+    # never below min_perturbation x the spec's size, nor (with an estimate) below the move
+    # whose effect is NOISE_MARGIN times the measured noise: noise would swamp it
+    floor = loop.config.min_perturbation * spec_size
+    if column is not None and loop.noise_norm > 0:
+        gain = float(np.linalg.norm(column[loop.rows]))
+        if gain > 0:
+            floor = max(floor, NOISE_MARGIN * loop.noise_norm / gain)
+    return min(max(size, floor), spec_size)
+
+
+def calibrate(loop: ServoLoop, sign: float = 1.0,
+              scale: float = 1.0) -> Generator[Move, None, np.ndarray]:
+    """Deliberate moves along each servoed axis in turn; returns the (rows, k) Jacobian.
+
+    Moves are chained (each column from consecutive measurements); ``sign`` alternates
+    between calls so that the calibration moves do not add up to a drift. Where the change
+    a move caused is under NOISE_MARGIN times the measured noise, the axis moves back by
+    twice as much (up to its step limit), past where it started, and the column is taken
+    from that larger move: a column below the noise is noise, and alternating signs keep
+    the camera within a third of the last move of its start.
+    """
+    n = loop.last.omega.size
+    jac = np.zeros((n, len(loop.axes))) if loop.jacobian is None else loop.jacobian.copy()
+    loop.jacobian = jac
+    for col, j in enumerate(loop.axes):
+        delta = sign * loop.perturbation[j] * scale
+        total = 0.0
+        while True:
+            before = loop.last.omega
+            total += delta
+
+            def update(meas: Measurement, col=col, j=j, delta=delta, before=before) -> int:
+                jac[:, col] = (meas.omega - before) / delta
+                return j
+
+            cmd = np.zeros(loop.actuators.count)
+            cmd[j] = delta
+            yield from loop.move(cmd, "calibration", axis=j, update=update)
+            effect = float(np.linalg.norm((loop.last.omega - before)[loop.rows]))
+            if effect >= NOISE_MARGIN * loop.noise_norm \
+                    or abs(total - 2 * delta) > loop.step_limit[j]:
+                break
+            delta *= -2.0  # back past the start: the excursion stays a third of the move
+        loop.adapt(j, jac[:, col])
+    return jac
