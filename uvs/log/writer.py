@@ -1,0 +1,250 @@
+"""Writing run and field logs: the zstd-chunked MCAP writer with its background flush."""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.schema import build_file_descriptor_set
+
+from uvs.log.schemas import (
+    ARR,
+    FLUSH_EVERY,
+    IMAGE_TOPICS,
+    INT,
+    LOG_LEVEL,
+    POSE,
+    SCHEMAS,
+    SIM_STEP_NS,
+    TOPICS,
+    encode_json,
+    floats,
+    obj,
+    pose_payload,
+    raw_image,
+    stamp,
+)
+from uvs.records import Move
+
+
+def _open(path: Path, meta: dict[str, str],
+          chunk_size: int = 1024 * 1024) -> tuple[Any, Writer, int]:
+    """The file, a started zstd Writer and the id of the foxglove.RawImage schema.
+
+    Chunk CRCs off: crc32 of a 300 kB image cost 115 us, the largest single cost of logging a
+    move (benchmarks/move_cost.py); MCAP reads a zero CRC as "not computed".
+    ``chunk_size`` is a ceiling: a run log cuts its chunks by explicit flushes.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    stream = open(path, "wb")  # noqa: SIM115 - closed by the log's close()
+    writer = Writer(stream, compression=CompressionType.ZSTD, chunk_size=chunk_size,
+                    enable_crcs=False)
+    writer.start(profile="", library=f"uvs {meta.get('uvs_version', '')}")
+    image_schema = writer.register_schema(
+        "foxglove.RawImage", "protobuf", build_file_descriptor_set(RawImage).SerializeToString())
+    return stream, writer, image_schema
+
+
+def _add_meta_and_spec(writer: Writer, name: str, meta: dict[str, str], spec_text: str) -> None:
+    writer.add_metadata(name, meta)
+    writer.add_attachment(0, 0, "spec.yaml", "application/yaml", spec_text.encode("utf-8"))
+
+
+class RunLog:
+    """Writes one run to an MCAP file; call :meth:`close` at the end (also after an error)."""
+
+    def __init__(self, path: str | Path, spec_text: str, run_meta: dict[str, str],
+                 method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
+                 joint_names: tuple[str, ...] = (), links=None):
+        self.path = Path(path)
+        self._stream, self._writer, image_schema = _open(self.path, run_meta, 8 * 1024 * 1024)
+        self.method, self.names, self.labels = method, actuator_names, omega_labels
+        # joint names and a function joints -> (L, 3) link origins, for robots with joints
+        self.joint_names, self.links = joint_names, links
+        self._channels: dict[str, int] = {}
+        schema_ids = {name: self._writer.register_schema(
+            name, "jsonschema", json.dumps(schema).encode()) for name, schema in SCHEMAS.items()}
+        for topic, schema in TOPICS.items():
+            self._channels[topic] = self._writer.register_channel(topic, "json",
+                                                                  schema_ids[schema])
+        for topic in IMAGE_TOPICS:
+            self._channels[topic] = self._writer.register_channel(topic, "protobuf",
+                                                                  image_schema)
+        _add_meta_and_spec(self._writer, "uvs.run", run_meta, spec_text)
+        self._since_flush = 0
+        # A chunk is compressed and written by one background thread: zstd releases the GIL, so
+        # it overlaps the next move's rendering and control. Until it is done the writer is
+        # not touched; messages wait in ``_pending`` (in order) and are added afterwards.
+        self._flusher = ThreadPoolExecutor(1, thread_name_prefix="uvs-log-flush")
+        self._flushing: Future | None = None
+        self._pending: list[tuple[int, int, bytes, int]] = []
+        self._target_key: bytes = b""
+        self._target_pose: dict[str, Any] = {}
+        self.closed = False
+
+    def _add(self, topic: str, seq: int, ns: int, data: bytes) -> None:
+        if self._flushing is not None:
+            if not self._flushing.done():
+                self._pending.append((self._channels[topic], ns, data, seq))
+                return
+            self._end_flush()
+        self._writer.add_message(self._channels[topic], ns, data, ns, sequence=seq)
+
+    def _json(self, topic: str, seq: int, ns: int, payload: dict[str, Any]) -> None:
+        self._add(topic, seq, ns, encode_json(payload))
+
+    def _image(self, topic: str, seq: int, ns: int, image: np.ndarray) -> None:
+        self._add(topic, seq, ns, raw_image(image, ns))
+
+    def _end_flush(self) -> None:
+        """Wait for the chunk in flight (re-raising its error), then add what waited."""
+        if self._flushing is None:
+            return
+        flushing, self._flushing = self._flushing, None
+        try:
+            flushing.result()
+        finally:  # what waited is kept even when the chunk could not be written
+            for channel, ns, data, seq in self._pending:
+                self._writer.add_message(channel, ns, data, ns, sequence=seq)
+            self._pending.clear()
+
+    def _flush(self) -> None:
+        self._end_flush()  # at most one chunk in flight
+        self._flushing = self._flusher.submit(self._writer.flush)
+        self._since_flush = 0
+
+    def write_scene(self, landmarks: list[np.ndarray], target_image: np.ndarray | None,
+                    target_points: list[np.ndarray] | None = None) -> None:
+        """The landmarks (world polygons), target image and target image points, at time 0."""
+        lines = [{"type": 1, "pose": pose_payload(np.eye(4)), "thickness": 2.0,
+                  "scale_invariant": True,
+                  "points": [{"x": p[0], "y": p[1], "z": p[2]} for p in lm.tolist()],
+                  "color": {"r": 0.1, "g": 0.6, "b": 1.0, "a": 1.0}} for lm in landmarks]
+        self._json("/landmarks", 0, 0, {"deletions": [], "entities": [{
+            "timestamp": stamp(0), "frame_id": "world", "id": "landmarks",
+            "lifetime": stamp(0), "frame_locked": False, "lines": lines}]})
+        if target_image is not None:
+            self._image("/camera/target_image", 0, 0, target_image)
+        if target_points:
+            self._json("/camera/target_points", 0, 0, {
+                "timestamp": stamp(0), "points": [p.tolist() for p in target_points]})
+
+    def write(self, move: Move) -> None:
+        """All topics of one move; every FLUSH_EVERY moves the chunk goes to disk."""
+        seq, ns = move.move, move.move * SIM_STEP_NS
+        ts = stamp(ns)
+        if move.image is not None:
+            self._image("/camera/image", seq, ns, move.image)
+        if move.cam2world is not None:
+            p = pose_payload(move.cam2world)
+            self._json("/camera/pose", seq, ns, {"timestamp": ts, "frame_id": "world",
+                                                 "pose": p})
+            self._json("/tf", seq, ns, {"timestamp": ts, "parent_frame_id": "world",
+                                        "child_frame_id": "camera",
+                                        "translation": p["position"],
+                                        "rotation": p["orientation"]})
+        if move.target2world is not None:
+            key = move.target2world.tobytes()
+            if key != self._target_key:  # the target moves only with moving targets
+                self._target_key, self._target_pose = key, pose_payload(move.target2world)
+            self._json("/camera/target_pose", seq, ns, {"timestamp": ts, "frame_id": "world",
+                                                        "pose": self._target_pose})
+        self._json("/servo/omega", seq, ns, {"timestamp": ts, "move": seq, "labels": self.labels,
+                                             "omega": floats(move.omega),
+                                             "norm": move.omega_norm,
+                                             "points": [np.asarray(p, float).tolist()
+                                                        for p in move.points]})
+        jac = move.jacobian
+        upd = move.updated_column
+        self._json("/servo/jacobian", seq, ns, {
+            "timestamp": ts, "move": seq, "method": self.method,
+            "rows": 0 if jac is None else jac.shape[0], "cols": 0 if jac is None else jac.shape[1],
+            "data": floats(jac), "axes": [self.names[a] for a in move.jacobian_axes],
+            "updated_column": None if upd is None else ("all" if upd < 0 else self.names[upd])})
+        self._json("/servo/command", seq, ns, {
+            "timestamp": ts, "move": seq, "kind": move.kind, "command": floats(move.command),
+            "axes": list(self.names), "axis": None if move.axis is None else self.names[move.axis],
+            "step_limit": floats(move.step_limit), "note": move.note})
+        if move.joints is not None:
+            links = self.links(move.joints).tolist() if self.links else []
+            target_links = self.links(move.target_joints).tolist() \
+                if self.links and move.target_joints is not None else []
+            self._json("/robot/joints", seq, ns, {
+                "timestamp": ts, "move": seq, "names": list(self.joint_names),
+                "position": floats(move.joints), "target": floats(move.target_joints),
+                "links": links, "target_links": target_links, "clipped": move.robot_note})
+            if move.robot_note:
+                self.log("warning", f"move {seq}: {move.robot_note}", seq)
+        self._since_flush += 1
+        if self._since_flush >= FLUSH_EVERY:
+            self._flush()
+
+    def log(self, level: str, message: str, move: int = 0) -> None:
+        """A foxglove.Log message at ``move``."""
+        ns = move * SIM_STEP_NS
+        self._json("/log", move, ns, {"timestamp": stamp(ns), "level": LOG_LEVEL[level],
+                                      "message": message, "name": "uvs", "file": "", "line": 0})
+
+    def close(self, result: dict[str, str] | None = None, moves: int = 0) -> None:
+        """Finish the file (result metadata, summary); the stream is closed even on an error."""
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            if result is not None:
+                self.log("info" if result.get("status") == "converged" else "warning",
+                         f"{result.get('status')}: {result.get('reason')}", moves)
+            try:
+                self._end_flush()
+            finally:
+                self._flusher.shutdown()
+            if result is not None:
+                self._writer.add_metadata("uvs.result", result)
+            self._writer.finish()
+        finally:
+            self._stream.close()
+
+
+class FieldLog:
+    """A movement field (``uvs quiver --log``) recorded like a run: one message per grid pose
+    on ``/field/sample`` (omega, estimated Jacobian, commanded movement, ground-truth pose),
+    ``/camera/image`` for contour features, the spec attached, metadata ``uvs.field``."""
+
+    def __init__(self, path: str | Path, spec_text: str, meta: dict[str, str]):
+        self.path = Path(path)
+        self._stream, self._writer, image_schema = _open(self.path, meta)
+        schema = self._writer.register_schema("uvs.FieldSample", "jsonschema", json.dumps(
+            obj({"index": {"type": "array", "items": INT}, "pose": POSE, "omega": ARR,
+                  "jacobian": ARR, "rows": INT, "cols": INT, "movement": ARR})).encode())
+        self._sample = self._writer.register_channel("/field/sample", "json", schema)
+        self._image = self._writer.register_channel("/camera/image", "protobuf", image_schema)
+        _add_meta_and_spec(self._writer, "uvs.field", meta, spec_text)
+        self._seq = 0
+
+    def write(self, index, cam2world: np.ndarray, omega: np.ndarray, jacobian: np.ndarray,
+              movement: np.ndarray, image: np.ndarray | None = None) -> None:
+        self._seq += 1
+        ns = self._seq * SIM_STEP_NS
+        payload = {"index": [int(i) for i in index], "pose": pose_payload(cam2world),
+                   "omega": floats(omega), "jacobian": floats(jacobian),
+                   "rows": int(jacobian.shape[0]), "cols": int(jacobian.shape[1]),
+                   "movement": floats(movement)}
+        self._writer.add_message(self._sample, ns, encode_json(payload), ns,
+                                 sequence=self._seq)
+        if image is not None:
+            self._writer.add_message(self._image, ns, raw_image(image, ns), ns,
+                                     sequence=self._seq)
+
+    def close(self) -> None:
+        self._writer.finish()
+        self._stream.close()
+
+
+def utc_stamp() -> str:
+    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
