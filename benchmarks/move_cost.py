@@ -4,18 +4,24 @@ The log share is logging's part of a whole move's time (render + features + serv
 including the run's final flush and summary); issue 4 asks for at most a third.
 
     python benchmarks/move_cost.py [--spec experiments/fig3a.yaml] [--repeats 5]
+                                   [--peer /tmp/mvtb/bin/python]
+
+``--peer`` names a Python with machinevision-toolbox-python (benchmarks/peer_ibvs.py): one
+step of Corke's IBVS is timed between this benchmark's own repeats, and each method's logged
+move is reported as a ratio against it (absolute times drift on these machines; the ratio of
+two costs measured in the same minutes drifts much less).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
 import tempfile
 import time
 from pathlib import Path
 
 from uvs.bench import with_method
-from uvs.features import labels
 from uvs.log import RunLog
 from uvs.run import Run
 from uvs.spec import load_spec
@@ -30,7 +36,7 @@ def once(spec, text, method: str) -> dict[str, float]:
     moves = 0
     with tempfile.TemporaryDirectory() as tmp:
         log = RunLog(Path(tmp) / "x.mcap", text, {}, method, run.robot.actuators.names,
-                     labels(len(spec.landmarks)))
+                     spec.layout().labels())
         start = time.perf_counter()
         for move in run.moves():
             t0 = time.perf_counter()
@@ -54,11 +60,18 @@ def once(spec, text, method: str) -> dict[str, float]:
             "bytes_per_move": size / moves}
 
 
+def peer_step_ms(python: str) -> float:
+    out = subprocess.run([python, str(ROOT / "benchmarks/peer_ibvs.py"), "--repeats", "1"],
+                         capture_output=True, text=True, check=True)
+    return float(out.stdout.strip())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--spec", default=str(ROOT / "experiments/fig3a.yaml"))
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--features", choices=["points", "contours"], default=None)
+    ap.add_argument("--peer", default=None, help="a Python with machinevision-toolbox-python")
     args = ap.parse_args()
     spec, text = load_spec(args.spec)
     if args.features:
@@ -69,12 +82,24 @@ def main() -> None:
     print(f"{'method':13} {'moves':>6} {'render ms':>9} {'features+servo ms':>17} "
           f"{'log ms':>7} {'log share':>9} {'moves/s':>8} {'kB/move':>8}   "
           f"(medians of {args.repeats} runs)")
+    peer_ms: list[float] = []
+    ratios = {}
     for method in ("calibration", "perturbation", "broyden"):
-        rows = [once(spec, text, method) for _ in range(args.repeats)]
+        rows = []
+        for _ in range(args.repeats):
+            rows.append(once(spec, text, method))
+            if args.peer:
+                peer_ms.append(peer_step_ms(args.peer))
+                rows[-1]["ratio"] = 1e3 / rows[-1]["moves_per_s"] / peer_ms[-1]
         med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
         print(f"{method:13} {med['moves']:6.0f} {med['render_ms']:9.3f} {med['servo_ms']:17.3f} "
               f"{med['log_ms']:7.3f} {100 * med['log_share']:8.1f}% {med['moves_per_s']:8.0f} "
               f"{med['bytes_per_move'] / 1e3:8.2f}")
+        ratios[method] = med.get("ratio")
+    if peer_ms:
+        print(f"peer: Corke's IBVS.step (RVC3 scene) {statistics.median(peer_ms):.3f} ms "
+              f"(median of {len(peer_ms)}, between the runs above); a logged move costs "
+              + ", ".join(f"{m} {r:.2f}x" for m, r in ratios.items()))
 
 
 if __name__ == "__main__":

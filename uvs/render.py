@@ -79,6 +79,25 @@ def render(landmarks: Sequence[Landmark], cam2world: np.ndarray,
     return image
 
 
+VIEW_SHIFT = 4  # fixed-point fraction bits of the view render: 1/16 px
+
+
+def render_view(landmarks: Sequence[Landmark], cam2world: np.ndarray,
+                intrinsics: Intrinsics) -> np.ndarray:
+    """A picture for viewing only (the log's image with point features, whose omega comes from
+    the matched vertices, never from this image): cv2's anti-aliased polygon fill at 1/16 px,
+    about ten times cheaper than the exact-coverage :func:`render`, and bloated by about
+    0.7 px, which a viewer does not see but contour features would."""
+    image = np.zeros((intrinsics.height, intrinsics.width), np.uint8)
+    scale = float(1 << VIEW_SHIFT)
+    for landmark in landmarks:
+        uv = image_polygon(landmark, cam2world, intrinsics)
+        if len(uv):
+            pts = np.rint(uv * scale).astype(np.int32).reshape(1, -1, 2)
+            cv2.fillPoly(image, pts, FOREGROUND, cv2.LINE_AA, VIEW_SHIFT)
+    return image
+
+
 def coverage(uv: np.ndarray, height: int, width: int) -> tuple[np.ndarray, int, int]:
     """Exact area of a polygon inside each pixel: (coverage in [0, 1], row0, col0) of its box.
 

@@ -15,7 +15,7 @@ from uvs.contours import ContourFeatures
 from uvs.features import affine_from_points, invariants
 from uvs.landmarks import Landmark
 from uvs.records import Measurement
-from uvs.render import degrade, render
+from uvs.render import degrade, render, render_view
 
 
 class Scene:
@@ -103,5 +103,6 @@ class Scene:
                           for lm in self.landmarks]
 
     def render(self, cam2world: np.ndarray) -> np.ndarray:
-        """The noise-free image in the camera's frame (for the log with point features)."""
-        return render(self.landmarks, cam2world, self.intrinsics)
+        """The noise-free image in the camera's frame, for viewing: the log's image with point
+        features (whose omega comes from the matched vertices, not from this image)."""
+        return render_view(self.landmarks, cam2world, self.intrinsics)
