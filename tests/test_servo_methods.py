@@ -101,13 +101,65 @@ def test_divergence_ends_with_a_reason():
         assert "exceeds 5 x its initial" in c.outcome.reason
 
 
-def test_stall_ends_as_diverged():
-    # The appearance does not depend on the motion at all: no cycle ever improves.
+def test_a_motion_that_changes_nothing_stalls():
+    # The appearance does not depend on the motion at all: no cycle ever improves, nothing grows.
     acts = Actuators(names=("a",), kinds=("translation",))
     cfg = ServoConfig(method="calibration", divergence_cycles=4, max_moves=500)
     c = Controller(lambda: Measurement(np.full(6, 0.1)), lambda cmd: None, acts, cfg)
     list(c.run())
-    assert c.outcome.status == "diverged" and "no improvement" in c.outcome.reason
+    assert c.outcome.status == "stalled" and "no improvement" in c.outcome.reason
+    assert "condition number" in c.outcome.reason
+    assert c.outcome.best_norm == pytest.approx(np.linalg.norm(np.full(6, 0.1)))
+
+
+def test_slowly_rising_error_is_a_divergence():
+    # |omega| creeps up by 2% a move, whatever the command: below the divergence factor for
+    # a long time, but rising over the last cycles, which is a divergence, not a stall.
+    state = {"k": 0}
+
+    def measure():
+        return Measurement(np.full(6, 0.1) * 1.02 ** state["k"])
+
+    def actuate(cmd):
+        state["k"] += 1
+
+    acts = Actuators(names=("a",), kinds=("translation",))
+    cfg = ServoConfig(method="calibration", divergence_cycles=5, divergence_factor=1e6,
+                      max_moves=500)
+    c = Controller(measure, actuate, acts, cfg)
+    list(c.run())
+    assert c.outcome.status == "diverged" and "rising" in c.outcome.reason
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["fig3a", "fig3b", "fig3-two-landmarks"])
+@pytest.mark.parametrize("method", ["calibration", "perturbation", "broyden"])
+def test_no_precision_floor(experiments, name, method):
+    spec, _ = load_spec(experiments / f"{name}.yaml")
+    spec = with_method(spec, method, tolerance=1e-8)
+    result = run_spec(spec)
+    assert result.outcome.status == "converged", result.summary()
+    assert result.outcome.omega_norm < 1e-8
+    assert result.position_error < 1e-4 * result.start_distance
+    assert result.orientation_error < 0.01
+
+
+def test_a_tolerance_below_what_can_be_measured_stalls(experiments):
+    # One fronto-parallel landmark under weak perspective, near its target: tilting the camera
+    # changes omega only to second order (a near-singular Jacobian), and a tolerance of 1e-17
+    # is below the rounding of omega itself. The run cannot get there and says so, with the
+    # best |omega| it reached, instead of calling it a divergence.
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    camera = spec.camera.model_copy(update={"projection": "weak_perspective"})
+    landmark = spec.landmarks[0].model_copy(update={"rotation": (0.0, 0.0, 0.0)})
+    start = spec.start.model_copy(update={"position": (0.05, -0.05, -10.1),
+                                          "look_at": (0.0, 0.0, 0.0)})
+    spec = spec.model_copy(update={"landmarks": [landmark], "start": start, "camera": camera})
+    spec = with_method(spec, "calibration", tolerance=1e-17)
+    result = run_spec(spec)
+    assert result.outcome.status == "stalled", result.summary()
+    assert "condition number" in result.outcome.reason
+    assert result.outcome.best_norm < 1e-12 and result.outcome.best_move > 0
 
 
 def test_lost_landmark_ends_as_lost(experiments):

@@ -181,7 +181,9 @@ def summarise(trials: list[Trial]) -> dict[str, float]:
         "median_path_ratio": float(np.median([t.path_ratio for t in trials])),
         "median_position_error": float(np.median([t.position_error for t in trials])),
         "median_orientation_error": float(np.median([t.orientation_error for t in trials])),
-        "diverged_or_lost": sum(t.status in ("diverged", "lost") for t in trials) / n,
+        "stalled": sum(t.status == "stalled" for t in trials) / n,
+        "diverged": sum(t.status == "diverged" for t in trials) / n,
+        "lost": sum(t.status == "lost" for t in trials) / n,
         "steady_position_error": float(np.median([t.steady_position_error for t in trials])),
         "steady_orientation_error": float(np.median([t.steady_orientation_error
                                                      for t in trials])),

@@ -83,7 +83,9 @@ class Move:
 class Outcome:
     """How a servo run ended."""
 
-    status: str  # converged | max_moves | diverged | lost | interrupted
+    status: str  # converged | stalled | max_moves | diverged | lost | interrupted
     reason: str
     moves: int
     omega_norm: float
+    best_norm: float = float("nan")  # the smallest |omega| seen ...
+    best_move: int = 0  # ... and the move that reached it

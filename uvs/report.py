@@ -30,7 +30,8 @@ def write_csv(trials: list[Trial], path: Path) -> None:
 
 def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> str:
     head = ["method", "noise px", "runs", "success", "median moves", "p90 moves",
-            "median path ratio", "median pos. err", "median ori. err (deg)", "diverged/lost"]
+            "median path ratio", "median pos. err", "median ori. err (deg)", "stalled",
+            "diverged", "lost"]
     if moving:
         head += ["steady pos. err", "steady ori. err (deg)"]
     rows = []
@@ -41,7 +42,8 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> 
                str(s["runs"]), f"{100 * s['success']:.0f}%", f"{s['median_moves']:.0f}",
                f"{s['p90_moves']:.0f}", f"{s['median_path_ratio']:.3f}",
                f"{s['median_position_error']:.3g}", f"{s['median_orientation_error']:.3g}",
-               f"{100 * s['diverged_or_lost']:.0f}%"]
+               f"{100 * s['stalled']:.0f}%", f"{100 * s['diverged']:.0f}%",
+               f"{100 * s['lost']:.0f}%"]
         if moving:
             row += [f"{s['steady_position_error']:.3g}", f"{s['steady_orientation_error']:.3g}"]
         rows.append(row)

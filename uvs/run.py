@@ -40,7 +40,8 @@ class RunResult:
         o = self.outcome
         return (f"status: {o.status} ({o.reason})\n"
                 f"moves: {o.moves}\n"
-                f"final |omega|: {o.omega_norm:.3g}\n"
+                f"final |omega|: {o.omega_norm:.3g} (best {o.best_norm:.3g} at move "
+                f"{o.best_move})\n"
                 f"position error: {self.position_error:.4g} "
                 f"({100 * self.position_error / max(self.start_distance, 1e-12):.3g}% of the "
                 f"start-target distance {self.start_distance:.4g})\n"
@@ -103,7 +104,8 @@ class Run:
 
     def interrupt(self, reason: str = "interrupted by the user") -> RunResult:
         c = self.controller
-        self.result = self._evaluate(Outcome("interrupted", reason, c.moves, c.norm()))
+        self.result = self._evaluate(Outcome("interrupted", reason, c.moves, c.norm(),
+                                                    c.best_norm, c.best_move))
         return self.result
 
     def _with_truth(self, move: Move) -> Move:

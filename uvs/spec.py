@@ -172,7 +172,7 @@ class ServoSpec(Strict):
     settle_moves: Annotated[int, Field(ge=0)] = 45
     gain: Annotated[float, Field(gt=0, le=2)] | None = None
     excitation: Annotated[float, Field(ge=0)] = 0.3
-    min_perturbation: Annotated[float, Field(gt=0, le=1)] = 0.05
+    min_perturbation: Annotated[float, Field(ge=0, le=1)] = 0.0
     divergence: DivergenceSpec = DivergenceSpec()
 
 

@@ -29,7 +29,7 @@ class ServoConfig:
     fixation_iterations: int = 3
     gain: float | None = None  # broyden step gain; None: 0.8 noise-free, 1.0 with noise
     excitation: float = 0.3  # broyden: exciting perturbation, fraction of the perturbation size
-    min_perturbation: float = 0.05  # perturbation sizes shrink with error down to this fraction
+    min_perturbation: float = 0.0  # perturbation sizes shrink with error down to this fraction
     condition_max: float = 1e4  # broyden: recalibrate when cond(L) exceeds this
     divergence_cycles: int = 30  # cycles without a new best error before stopping as diverged
     divergence_factor: float = 20.0  # |omega| above this times the initial: diverged at once

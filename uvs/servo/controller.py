@@ -53,11 +53,13 @@ class Controller(ServoLoop):
             if len(self.fixation.candidates) > 2:
                 yield from self.fixation.choose_axes(self)
             if self.norm() < self.tolerance:
-                raise Stop("converged", "already at the target appearance")
+                raise Stop("converged", f"the start is already within tolerance: |omega| = "
+                           f"{self.norm():.3g} < {self.tolerance:.3g}")
             yield from self.fixation.fixate(self)
             try:
                 yield from self.method(self, self.fixation)
             except Settle as reached:
                 yield from settle(self, self.fixation, reached.reason)
         except Stop as stop:
-            self.outcome = Outcome(stop.status, stop.reason, self.moves, self.norm())
+            self.outcome = Outcome(stop.status, stop.reason, self.moves, self.norm(),
+                                   self.best_norm, self.best_move)

@@ -40,6 +40,15 @@ class Settle(Exception):
         self.reason = reason
 
 
+def rising(norms: list[float], best: float) -> bool:
+    """|omega| grows over these cycle-end values: it rose in at least three cycles of four,
+    ending more than 10% above where the window began and above the best seen (a value
+    wandering about a floor rises about half the time)."""
+    if len(norms) < 2 or norms[-1] <= max(1.1 * norms[0], best):
+        return False
+    return float(np.mean(np.diff(norms) > 0)) >= 0.75
+
+
 class ServoLoop:
     """Moves, measurements and records of one run, and the state every method shares."""
 
@@ -59,7 +68,9 @@ class ServoLoop:
         self.jacobian: np.ndarray | None = None
         self.last = Measurement(omega=np.zeros(0))
         self.omega0 = 1.0
-        self._best = np.inf
+        self._best = np.inf  # the best |omega| at the end of a cycle (the stall rule)
+        self.best_norm, self.best_move = np.inf, 0  # the best |omega| of any move
+        self._cycle_norms: list[float] = []
         self._stalled = 0
         self._lost = 0
         self.noise = np.zeros(0)
@@ -83,6 +94,7 @@ class ServoLoop:
             self.layout = FeatureLayout.affine_for(first.omega.size)
         self.measure_noise(first)
         self.omega0 = max(self.norm(), 1e-12)
+        self.best_norm, self.best_move = self.norm(), 0
         self.set_fixation_axes(self.fixation_axes)
         return first
 
@@ -136,6 +148,9 @@ class ServoLoop:
             raise Stop("diverged", f"move {self.moves}: omega is not finite")
         updated = update(meas) if update is not None else None
         self.last = meas
+        norm = self.norm()
+        if norm < self.best_norm:
+            self.best_norm, self.best_move = norm, self.moves
         yield self.record(command, kind, axis, meas.omega, updated, note)
         self._check_end()
         return meas
@@ -188,15 +203,48 @@ class ServoLoop:
         return self._stalled
 
     def end_cycle(self) -> None:
-        """Divergence check at the end of each cycle of the method."""
+        """The stall rule at the end of each cycle of the method: after ``divergence.cycles``
+        cycles without a new best |omega|, the run ends ``diverged`` if |omega| is rising over
+        those cycles, else ``stalled``, saying what limits it."""
         norm = self.norm()
+        self._cycle_norms.append(norm)
         if norm < self._best * (1.0 - 1e-3):
             self._best, self._stalled = norm, 0
             return
         self._stalled += 1
-        if self._stalled >= self.config.divergence_cycles:
-            raise Stop("diverged", f"no improvement on the best |omega| = {self._best:.3g} for "
-                       f"{self._stalled} cycles (now {norm:.3g})")
+        cycles = self.config.divergence_cycles
+        if self._stalled < cycles:
+            return
+        if rising(self._cycle_norms[-cycles:], self._best):
+            raise Stop("diverged", f"|omega| rising over the last {cycles} cycles: "
+                       f"{self._cycle_norms[-cycles]:.3g} -> {norm:.3g} (best "
+                       f"{self.best_norm:.3g} at move {self.best_move})")
+        raise Stop("stalled", f"no improvement on the best |omega| = {self.best_norm:.3g} "
+                   f"(move {self.best_move}) for {self._stalled} cycles (now {norm:.3g}); "
+                   + self.limiting())
+
+    def limiting(self) -> str:
+        """What the controller can tell about what limits the precision here: the measured
+        noise floor, the estimated Jacobian's conditioning on the servoed rows (axis units
+        scaled by the perturbation sizes) and step limits held at their floor."""
+        notes = []
+        if self.noise_norm > 0:
+            notes.append(f"|omega| is {self.best_norm / self.noise_norm:.3g} x the measured "
+                         f"noise floor {self.noise_norm:.3g}")
+        if self.jacobian is not None and self.rows.size:
+            scaled = self.jacobian[self.rows] * self.perturbation[list(self.axes)]
+            sv = np.linalg.svd(scaled, compute_uv=False)
+            cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+            notes.append(f"the estimated Jacobian's condition number is {cond:.3g}"
+                         + (" (near-singular: some motion barely changes omega)"
+                            if cond > 1e3 else ""))
+        low = self.limits.current <= self.limits.base / self.config.limit_range * (1 + 1e-9)
+        if self.config.adaptive and np.any(low):
+            names = [self.actuators.names[j] for j in np.flatnonzero(low)]
+            notes.append("step limits at their floor on " + ", ".join(names))
+        if not notes:
+            notes.append("the tolerance may be tighter than these measurements allow")
+        return "; ".join(notes)
 
     # -- shared pieces of the methods ----------------------------------------------------
     def command(self, values: np.ndarray, axes: tuple[int, ...] | None = None) -> np.ndarray:

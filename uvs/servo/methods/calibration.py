@@ -8,7 +8,7 @@ from uvs.records import Move
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
 from uvs.servo.noise import NOISE_MARGIN
-from uvs.servo.sweep import calibrate
+from uvs.servo.sweep import calibrate, error_scale
 
 
 def calibration(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
@@ -19,7 +19,7 @@ def calibration(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     while True:
         yield from fix.fixate(c)
         if jac is None or c.noise_norm == 0 or c.norm() > NOISE_MARGIN * c.noise_norm:
-            jac = yield from calibrate(c, sign)
+            jac = yield from calibrate(c, sign, error_scale(c))
             sign = -sign
         cmd, _fix_part = fix.step_command(c, c.limit(c.solve(jac)), jac)
         yield from c.move(cmd, "step")
