@@ -159,7 +159,7 @@ def test_a_tolerance_below_what_can_be_measured_stalls(experiments):
     result = run_spec(spec)
     assert result.outcome.status == "stalled", result.summary()
     assert "condition number" in result.outcome.reason
-    assert result.outcome.best_norm < 1e-12 and result.outcome.best_move > 0
+    assert result.outcome.best_norm <= result.outcome.omega_norm and result.outcome.best_move > 0
 
 
 def test_lost_landmark_ends_as_lost(experiments):

@@ -93,8 +93,8 @@ def render_view(landmarks: Sequence[Landmark], cam2world: np.ndarray,
     for landmark in landmarks:
         uv = image_polygon(landmark, cam2world, intrinsics)
         if len(uv):
-            pts = np.rint(uv * scale).astype(np.int32).reshape(1, -1, 2)
-            cv2.fillPoly(image, pts, FOREGROUND, cv2.LINE_AA, VIEW_SHIFT)
+            pts = np.rint(uv * scale).astype(np.int32)
+            cv2.fillPoly(image, [pts], FOREGROUND, cv2.LINE_AA, VIEW_SHIFT)
     return image
 
 

@@ -13,13 +13,20 @@ from uvs.servo.sweep import calibrate, error_scale
 
 def calibration(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     """Calibrate every axis, step, repeat; near the noise floor the last estimate is kept:
-    a sweep whose moves must stand out of the noise would carry the camera away again."""
+    a sweep whose moves must stand out of the noise would carry the camera away again.
+
+    Noise-free, the sweep's moves shrink with the remaining error (full-size moves leave a
+    floor near |omega| = 1e-4: the step must undo the sweep's own excursion with a Jacobian
+    whose error grows with the move). With measured noise they stay full size: a column's
+    precision grows with its move (fig3a, 200 starts at 0.5 px: scaled sweeps 96% success
+    and 235 median moves, full-size 100% and 209)."""
     sign = 1.0
     jac = None
     while True:
         yield from fix.fixate(c)
         if jac is None or c.noise_norm == 0 or c.norm() > NOISE_MARGIN * c.noise_norm:
-            jac = yield from calibrate(c, sign, error_scale(c))
+            scale = error_scale(c) if c.noise_norm == 0 else 1.0
+            jac = yield from calibrate(c, sign, scale)
             sign = -sign
         cmd, _fix_part = fix.step_command(c, c.limit(c.solve(jac)), jac)
         yield from c.move(cmd, "step")

@@ -1,0 +1,50 @@
+"""The published peer scenes side by side: every method, the calibrated IBVS baseline included,
+from each spec's own start, at the spec's tolerance and at a tight one.
+
+    python benchmarks/peer_scenes.py [--specs experiments/rvc3.yaml,experiments/visp-4pts.yaml]
+                                     [--tight 1e-8]
+
+Prints moves, path ratio, final position error (fraction of the start-target distance) and
+orientation error per scene, method and tolerance. Noise-free runs: one run each is the figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from uvs.bench import with_method
+from uvs.ibvs import run_baseline
+from uvs.run import run_spec
+from uvs.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+METHODS = ("broyden", "calibration", "perturbation", "ibvs")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--specs", default="experiments/rvc3.yaml,experiments/visp-4pts.yaml")
+    ap.add_argument("--tight", type=float, default=1e-8)
+    args = ap.parse_args()
+    print("| scene | method | tolerance | status | moves | path ratio | pos. err / distance "
+          "| ori. err (deg) |")
+    print("|" + " --- |" * 8)
+    for path in args.specs.split(","):
+        spec, _ = load_spec(ROOT / path)
+        for tolerance in (spec.servo.tolerance, args.tight):
+            for method in METHODS:
+                tuned = with_method(spec, method, tolerance=tolerance, max_moves=3000)
+                if method == "ibvs":
+                    result = run_baseline(tuned, spec.cam2world("start"))
+                else:
+                    result = run_spec(tuned)
+                label = "ibvs (calibrated)" if method == "ibvs" else method
+                print(f"| {spec.name} | {label} | {tolerance:g} | {result.outcome.status} | "
+                      f"{result.outcome.moves} | {result.path_ratio:.3f} | "
+                      f"{result.position_error / result.start_distance:.2e} | "
+                      f"{result.orientation_error:.3g} |")
+
+
+if __name__ == "__main__":
+    main()
