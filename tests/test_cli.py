@@ -24,10 +24,12 @@ def test_every_command_has_help_and_is_in_readme():
         assert re.search(rf"uvs {name}\b", text), f"README does not document 'uvs {name}'"
 
 
-def test_validate_and_run(experiments):
+def test_validate_and_run(experiments, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the default log dir is relative: never the repository's logs/
     runner = CliRunner()
     out = runner.invoke(main, ["validate", str(experiments / "default.yaml")])
     assert out.exit_code == 0 and "ok" in out.output
     out = runner.invoke(main, ["run", str(experiments / "default.yaml")])
     assert out.exit_code == 0, out.output
     assert "status: converged" in out.output
+    assert len(list((tmp_path / "logs").glob("default-*.mcap"))) == 1
