@@ -74,7 +74,8 @@ def test_controller_sees_no_ground_truth():
         tree = ast.parse(inspect.getsource(importlib.import_module(module)))
         imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-        allowed = {"__future__", "collections.abc", "dataclasses", "functools", "numpy",
+        allowed = {"__future__", "collections", "collections.abc", "dataclasses", "functools",
+                   "numpy",
                    "uvs.records", "uvs.layout", *SERVO_MODULES}
         assert imported <= allowed, (module, imported - allowed)
 

@@ -40,8 +40,9 @@ class RunResult:
         o = self.outcome
         return (f"status: {o.status} ({o.reason})\n"
                 f"moves: {o.moves}\n"
-                f"final |omega|: {o.omega_norm:.3g} (best {o.best_norm:.3g} at move "
-                f"{o.best_move})\n"
+                f"final |omega|: {o.omega_norm:.3g}"
+                + (f" (best {o.best_norm:.3g} at move {o.best_move})"
+                   if np.isfinite(o.best_norm) else "") + "\n"
                 f"position error: {self.position_error:.4g} "
                 f"({100 * self.position_error / max(self.start_distance, 1e-12):.3g}% of the "
                 f"start-target distance {self.start_distance:.4g})\n"

@@ -10,6 +10,7 @@ stopping rules; the methods (:mod:`uvs.servo.methods`) decide what to command.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Generator
 
 import numpy as np
@@ -70,7 +71,7 @@ class ServoLoop:
         self.omega0 = 1.0
         self._best = np.inf  # the best |omega| at the end of a cycle (the stall rule)
         self.best_norm, self.best_move = np.inf, 0  # the best |omega| of any move
-        self._cycle_norms: list[float] = []
+        self._cycle_norms: deque[float] = deque(maxlen=config.divergence_cycles)
         self._stalled = 0
         self._lost = 0
         self.noise = np.zeros(0)
@@ -152,7 +153,7 @@ class ServoLoop:
         if norm < self.best_norm:
             self.best_norm, self.best_move = norm, self.moves
         yield self.record(command, kind, axis, meas.omega, updated, note)
-        self._check_end()
+        self._check_end(norm)
         return meas
 
     def _recover(self, command: np.ndarray, kind: str, axis: int | None,
@@ -174,11 +175,11 @@ class ServoLoop:
         self.last, self.recovered = back, True
         return back
 
-    def _check_end(self) -> None:
-        """The stopping rules after every measured move: converged (or, with measured noise,
-        at the noise floor: settle first), or diverged past ``divergence.factor``."""
+    def _check_end(self, norm: float) -> None:
+        """The stopping rules after every measured move of |omega| = ``norm``: converged (or,
+        with measured noise, at the noise floor: settle first), or diverged past
+        ``divergence.factor``."""
         cfg = self.config
-        norm = self.norm()
         if norm < self.tolerance and self.noise_norm > 0 and not self.settling \
                 and cfg.settle_moves > 0 and self.jacobian is not None:
             raise Settle(f"|omega| = {norm:.3g} < tolerance {self.tolerance:.3g} (the measured "
@@ -215,9 +216,9 @@ class ServoLoop:
         cycles = self.config.divergence_cycles
         if self._stalled < cycles:
             return
-        if rising(self._cycle_norms[-cycles:], self._best):
+        if rising(list(self._cycle_norms), self._best):
             raise Stop("diverged", f"|omega| rising over the last {cycles} cycles: "
-                       f"{self._cycle_norms[-cycles]:.3g} -> {norm:.3g} (best "
+                       f"{self._cycle_norms[0]:.3g} -> {norm:.3g} (best "
                        f"{self.best_norm:.3g} at move {self.best_move})")
         raise Stop("stalled", f"no improvement on the best |omega| = {self.best_norm:.3g} "
                    f"(move {self.best_move}) for {self._stalled} cycles (now {norm:.3g}); "

@@ -29,6 +29,7 @@ def initial_motion(c: ServoLoop) -> Generator[Move, None, np.ndarray]:
     yield from c.move(velocity.copy(), "initial", axis=opt, note=f"div = {div:.3g}")
     return velocity
 
+
 FRACTION = 0.1
 HORIZON_CYCLES = 1  # speeds aim to close the error over this many cycles
 
