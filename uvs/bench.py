@@ -12,11 +12,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from uvs.camera import depths, project
+from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.run import Run, run_spec
 from uvs.spec import Spec
 
 METHODS = ("perturbation", "calibration", "broyden", "ibvs")
+MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is declared empty
 
 
 def random_starts(spec: Spec, count: int, box: float | None = None, aim: float | None = None,
@@ -26,8 +28,9 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
     From ``bench.start_region``: positions uniform in a box (+-half_size per axis) or a shell
     (distance in ``radius``) around the target; the camera looks at the landmarks' centroid
     displaced by up to +-``aim`` per axis, rolled by up to +-``roll`` degrees; poses with a
-    landmark behind the camera or (bounded field of view) outside the image are redrawn.
-    ``box``, ``aim`` and ``roll`` override the spec.
+    landmark behind the camera, seen from its other side than at the target, or (bounded
+    field of view) outside the image are redrawn. ``box``, ``aim`` and ``roll`` override the
+    spec. A region that yields no valid pose in ``MAX_DRAWS`` draws raises :class:`UvsError`.
     """
     region = spec.bench.start_region
     aim = region.aim if aim is None else aim
@@ -37,8 +40,16 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
     centre = np.mean([lm.world_vertices().mean(axis=0) for lm in landmarks], axis=0)
     target = spec.cam2world("target")[:3, 3]
     intr = spec.intrinsics()
+    sides = [lm.side(spec.cam2world("target")) for lm in landmarks]
     out: list[np.ndarray] = []
+    draws = 0
     while len(out) < count:
+        draws += 1
+        if draws > MAX_DRAWS * (len(out) + 1):
+            raise UvsError(f"bench.start_region: {draws - 1} draws gave {len(out)} valid start "
+                           f"poses of {count} (each needs every landmark in front of the camera"
+                           f"{', in the image' if spec.camera.field_of_view == 'bounded' else ''}"
+                           f" and seen from the target's side); enlarge aim or move the region")
         if region.kind == "shell" and box is None:
             d = gen.normal(size=3)
             pos = target + d / np.linalg.norm(d) * gen.uniform(*region.radius)
@@ -53,6 +64,8 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
         c, s = np.cos(angle), np.sin(angle)
         pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
         if not all(np.all(depths(lm.world_vertices(), pose) > 0) for lm in landmarks):
+            continue
+        if [lm.side(pose) for lm in landmarks] != sides:
             continue
         if spec.camera.field_of_view == "bounded":
             uv = np.vstack([project(lm.world_vertices(), pose, intr) for lm in landmarks])

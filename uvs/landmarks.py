@@ -30,6 +30,12 @@ class Landmark:
     def normal(self) -> np.ndarray:
         return self.plane2world[:3, 2].copy()
 
+    def side(self, cam2world: np.ndarray) -> int:
+        """Which side of its (two-sided) plane the camera is on: +1, -1, or 0 edge-on."""
+        offset = float((cam2world[:3, 3] - self.plane2world[:3, 3]) @ self.plane2world[:3, 2])
+        scale = max(1.0, float(np.linalg.norm(cam2world[:3, 3])))
+        return 0 if abs(offset) <= 1e-9 * scale else (1 if offset > 0 else -1)
+
 
 def polygon_area(vertices: np.ndarray) -> float:
     """Signed area of a (N, 2) polygon (shoelace)."""

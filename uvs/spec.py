@@ -1,8 +1,12 @@
 """YAML experiment specs: validated, frozen, with errors that name the file and key path.
 
-This is the only module that imports yaml. :func:`load_spec` returns a :class:`Spec`; its
+:func:`load_spec` returns a :class:`Spec` (the text read and parsed by :mod:`uvs.specfile`); its
 ``landmarks()``, ``intrinsics()``, ``start_pose()``, ``target_pose()`` and ``servo_config()``
 build the plain objects the simulator and controller use.
+
+Every number is finite and inside a documented range (``uvs schema`` gives them as JSON Schema
+``minimum`` / ``maximum``, ``uvs schema --ranges`` as a table): large enough for any experiment
+a simulated camera can serve, small enough that no value can exhaust memory or time.
 """
 
 from __future__ import annotations
@@ -14,7 +18,6 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from uvs.camera import Intrinsics, depths
@@ -24,31 +27,37 @@ from uvs.landmarks import Landmark, preset_vertices
 from uvs.layout import FeatureLayout
 from uvs.moments import affine_from_moments, polygon_moments
 from uvs.servo.config import ServoConfig
+from uvs.specfile import load_yaml, read_text
 
-Vec3 = tuple[float, float, float]
-Positive = Annotated[float, Field(gt=0)]
+# World lengths (positions, vertices, directions) and angles: bounded so that no product of
+# them overflows; a scene a thousand times larger than the paper's fits easily.
+Length = Annotated[float, Field(ge=-1e4, le=1e4)]
+Angle = Annotated[float, Field(ge=-360, le=360)]
+Vec3 = tuple[Length, Length, Length]
+Rot3 = tuple[Angle, Angle, Angle]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class CameraSpec(Strict):
-    resolution: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] = (640, 480)
-    focal_length: Positive = 800.0
+    resolution: tuple[Annotated[int, Field(ge=16, le=4096)],
+                      Annotated[int, Field(ge=16, le=4096)]] = (640, 480)
+    focal_length: Annotated[float, Field(gt=0, le=1e5)] = 800.0
     projection: Literal["perspective", "weak_perspective"] = "perspective"
     field_of_view: Literal["unbounded", "bounded"] = "unbounded"
-    pixel_noise: Annotated[float, Field(ge=0)] = 0.0
-    blur: Annotated[float, Field(ge=0)] = 0.0
-    grey_noise: Annotated[float, Field(ge=0)] = 0.0
+    pixel_noise: Annotated[float, Field(ge=0, le=100)] = 0.0  # px, standard deviation
+    blur: Annotated[float, Field(ge=0, le=20)] = 0.0  # px, Gaussian sigma
+    grey_noise: Annotated[float, Field(ge=0, le=255)] = 0.0  # grey levels, standard deviation
 
 
 class LandmarkSpec(Strict):
-    vertices: list[tuple[float, float]] | None = None
+    vertices: Annotated[list[tuple[Length, Length]], Field(max_length=1000)] | None = None
     preset: Literal["l_shape", "pie270", "irregular"] | None = None
-    size: Positive = 2.0
+    size: Annotated[float, Field(gt=0, le=1e3)] = 2.0
     position: Vec3 = (0.0, 0.0, 0.0)
-    rotation: Vec3 = (0.0, 0.0, 0.0)
+    rotation: Rot3 = (0.0, 0.0, 0.0)
 
     @model_validator(mode="after")
     def _one_shape(self) -> LandmarkSpec:
@@ -78,7 +87,7 @@ class LandmarkSpec(Strict):
 
 class MountSpec(Strict):
     position: Vec3 = (0.0, 0.0, 60.0)  # mm, in the tool flange frame
-    rotation: Vec3 = (0.0, 0.0, 90.0)  # extrinsic XYZ degrees: image y points down at zero
+    rotation: Rot3 = (0.0, 0.0, 90.0)  # extrinsic XYZ degrees: image y points down at zero
 
 
 class RobotSpec(Strict):
@@ -91,7 +100,8 @@ class RobotSpec(Strict):
         return transform(euler_to_matrix(m.rotation), np.asarray(m.position, float))
 
 
-Vec5 = tuple[float, float, float, float, float]
+Vec5 = tuple[Angle, Angle, Angle, Angle, Angle]
+Tool = tuple[Length, Length, Length, Angle, Angle]
 
 
 class PoseSpec(Strict):
@@ -99,11 +109,11 @@ class PoseSpec(Strict):
     (scorbot_er7: joints in degrees, or a Cartesian tool pose x, y, z mm, pitch, roll deg)."""
 
     position: Vec3 | None = None
-    rotation: Vec3 | None = None
+    rotation: Rot3 | None = None
     look_at: Vec3 | None = None
     up: Vec3 = (0.0, -1.0, 0.0)
     joints: Vec5 | None = None
-    tool: Vec5 | None = None
+    tool: Tool | None = None
 
     @model_validator(mode="after")
     def _one_orientation(self) -> PoseSpec:
@@ -131,19 +141,19 @@ class PoseSpec(Strict):
 
 
 class PerturbationSpec(Strict):
-    translation: Positive = 0.1
-    rotation: Positive = 0.5
+    translation: Annotated[float, Field(gt=0, le=1e3)] = 0.1
+    rotation: Annotated[float, Field(gt=0, le=90)] = 0.5
 
 
 class StepLimitSpec(Strict):
-    translation: Positive = 1.0
-    rotation: Positive = 5.0
+    translation: Annotated[float, Field(gt=0, le=1e3)] = 1.0
+    rotation: Annotated[float, Field(gt=0, le=180)] = 5.0
     adaptive: bool = False
-    grow: Annotated[float, Field(gt=1)] = 1.5
+    grow: Annotated[float, Field(gt=1, le=10)] = 1.5
     shrink: Annotated[float, Field(gt=0, lt=1)] = 0.5
-    change_high: Positive = 0.1
-    change_low: Positive = 0.02
-    range: Annotated[float, Field(ge=1)] = 10.0
+    change_high: Annotated[float, Field(gt=0, le=10)] = 0.1
+    change_low: Annotated[float, Field(gt=0, le=10)] = 0.02
+    range: Annotated[float, Field(ge=1, le=1e6)] = 10.0
 
     @model_validator(mode="after")
     def _order(self) -> StepLimitSpec:
@@ -153,62 +163,85 @@ class StepLimitSpec(Strict):
 
 
 class DivergenceSpec(Strict):
-    cycles: Annotated[int, Field(gt=0)] = 30
-    factor: Annotated[float, Field(gt=1)] = 20.0
+    cycles: Annotated[int, Field(gt=0, le=100_000)] = 30
+    factor: Annotated[float, Field(gt=1, le=1e6)] = 20.0
 
 
 class ServoSpec(Strict):
     method: Literal["calibration", "perturbation", "broyden"] = "calibration"
     perturbation: PerturbationSpec = PerturbationSpec()
     step_limit: StepLimitSpec = StepLimitSpec()
-    tolerance: Positive = 1e-3
-    max_moves: Annotated[int, Field(gt=0)] = 1000
+    tolerance: Annotated[float, Field(gt=0, le=1)] = 1e-3  # on |omega|, of order 1 at a start
+    max_moves: Annotated[int, Field(gt=0, le=1_000_000)] = 1000
     initial_motion: Literal["optical_axis", "none"] = "optical_axis"
     fixation: bool = False
     fixation_mode: Literal["measured", "computed"] = "measured"
-    fixation_tolerance: Positive = 0.003
-    lost_grace: Annotated[int, Field(ge=0)] = 0
-    noise_samples: Annotated[int, Field(ge=1)] = 3
-    settle_moves: Annotated[int, Field(ge=0)] = 45
+    fixation_tolerance: Annotated[float, Field(gt=0, le=1)] = 0.003
+    lost_grace: Annotated[int, Field(ge=0, le=1000)] = 0
+    noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
+    settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 45
     gain: Annotated[float, Field(gt=0, le=2)] | None = None
-    excitation: Annotated[float, Field(ge=0)] = 0.3
+    excitation: Annotated[float, Field(ge=0, le=10)] = 0.3
     min_perturbation: Annotated[float, Field(ge=0, le=1)] = 0.0
     divergence: DivergenceSpec = DivergenceSpec()
 
 
 class LogSpec(Strict):
-    dir: str = "logs"
+    dir: Annotated[str, Field(min_length=1, max_length=1024, pattern=r"^[^\x00]*$")] = "logs"
+
+
+Speed = Annotated[float, Field(ge=-10, le=10)]
+Spin = Annotated[float, Field(ge=-30, le=30)]
 
 
 class TargetMotionSpec(Strict):
     """The landmarks move at constant speed in the world, per move (the paper's extension)."""
 
-    velocity: Vec3 = (0.0, 0.0, 0.0)  # length units per move
-    angular_velocity: Vec3 = (0.0, 0.0, 0.0)  # degrees per move, rotation vector about the
+    velocity: tuple[Speed, Speed, Speed] = (0.0, 0.0, 0.0)  # length units per move
+    angular_velocity: tuple[Spin, Spin, Spin] = (0.0, 0.0, 0.0)  # degrees per move, rotation
+    # vector about the
     # landmarks' centroid
+
+
+Distance = Annotated[float, Field(gt=0, le=1e3)]
 
 
 class StartRegionSpec(Strict):
     """Where ``uvs bench`` draws start positions around the target position."""
 
     kind: Literal["box", "shell"] = "box"
-    half_size: Positive = 4.0  # box: +-half_size on each axis
-    radius: tuple[Positive, Positive] = (2.0, 6.0)  # shell: distance range from the target
-    aim: Annotated[float, Field(ge=0)] = 0.5  # the camera looks at the landmarks +- this
-    roll: Annotated[float, Field(ge=0)] = 10.0  # and is rolled by up to +- this (degrees)
+    half_size: Annotated[float, Field(gt=0, le=1e3)] = 4.0  # box: +-half_size on each axis
+    radius: tuple[Distance, Distance] = (2.0, 6.0)  # shell: distance range from
+    # the target, smaller first
+    aim: Annotated[float, Field(ge=0, le=1e3)] = 0.5  # the camera looks at the landmarks +-
+    roll: Annotated[float, Field(ge=0, le=180)] = 10.0  # and is rolled by up to +- this (deg)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> StartRegionSpec:
+        if self.radius[0] > self.radius[1]:
+            raise ValueError(f"radius: give the smaller distance first (got "
+                             f"[{self.radius[0]:g}, {self.radius[1]:g}])")
+        return self
 
 
 class BenchSpec(Strict):
     start_region: StartRegionSpec = StartRegionSpec()
-    moving_moves: Annotated[int, Field(gt=0)] = 150  # moves per run with a moving target
-    steady_moves: Annotated[int, Field(gt=0)] = 50  # the last moves that make the steady state
+    moving_moves: Annotated[int, Field(gt=0, le=100_000)] = 150  # moves per moving-target run
+    steady_moves: Annotated[int, Field(gt=0, le=100_000)] = 50  # the last moves: steady state
+
+    @model_validator(mode="after")
+    def _steady_within(self) -> BenchSpec:
+        if self.steady_moves > self.moving_moves:
+            raise ValueError(f"steady_moves ({self.steady_moves}) must not exceed moving_moves "
+                             f"({self.moving_moves})")
+        return self
 
 
 class Spec(Strict):
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]
-    seed: Annotated[int, Field(ge=0)] = 0
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=100)]
+    seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
     camera: CameraSpec = CameraSpec()
-    landmarks: Annotated[list[LandmarkSpec], Field(min_length=1)]
+    landmarks: Annotated[list[LandmarkSpec], Field(min_length=1, max_length=64)]
     robot: RobotSpec = RobotSpec()
     target: PoseSpec
     start: PoseSpec
@@ -333,19 +366,14 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     if err["type"] not in ("missing", "value_error") and "input" in err:
-        msg += f" (got {err['input']!r})"
+        got = repr(err["input"])
+        msg += f" (got {got if len(got) <= 60 else got[:57] + '...'})"
     return _key_path(loc), msg
 
 
 def parse_spec(text: str, path: str = "<spec>") -> Spec:
     """Validate YAML text; raises :class:`SpecError` naming ``path``, the key and the problem."""
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise SpecError(path, "", f"not valid YAML: {where}{problem}") from None
+    raw = load_yaml(text, path)
     if not isinstance(raw, dict):
         raise SpecError(path, "", "the spec must be a mapping of keys (name, landmarks, ...)")
     try:
@@ -391,18 +419,26 @@ def _check_robot_poses(spec: Spec, path: str) -> None:
 
 def _check_visibility(spec: Spec, path: str) -> None:
     _check_robot_poses(spec, path)
+    sides: dict[str, np.ndarray] = {}
     for which in ("start", "target"):
         pose = spec.cam2world(which)
+        side = []
         for i, lm in enumerate(spec.landmark_objects()):
             if np.any(depths(lm.world_vertices(), pose) <= 0):
                 raise SpecError(path, which, f"landmark {i} is (partly) behind the camera")
+            side.append(lm.side(pose))  # landmarks are two-sided planes
+            if side[-1] == 0:
+                raise SpecError(path, which, f"landmark {i} is seen edge-on (the camera is in "
+                                "its plane)")
+        sides[which] = np.array(side)
+    flipped = np.flatnonzero(sides["start"] != sides["target"])
+    if flipped.size:
+        raise SpecError(path, "target", f"landmark {int(flipped[0])} is seen from its other "
+                        "side than at the start: its image is mirrored, and no motion that "
+                        "keeps it in view joins the two")
 
 
 def load_spec(path: str | Path) -> tuple[Spec, str]:
     """Read and validate a spec file; returns the spec and its verbatim text."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SpecError(str(p), "", f"cannot read: {exc.strerror or exc}") from None
-    return parse_spec(text, str(p)), text
+    text = read_text(path)
+    return parse_spec(text, str(path)), text
