@@ -43,11 +43,18 @@ class RunResult:
                 f"final |omega|: {o.omega_norm:.3g}"
                 + (f" (best {o.best_norm:.3g} at move {o.best_move})"
                    if np.isfinite(o.best_norm) else "") + "\n"
-                f"position error: {self.position_error:.4g} "
-                f"({100 * self.position_error / max(self.start_distance, 1e-12):.3g}% of the "
-                f"start-target distance {self.start_distance:.4g})\n"
+                f"position error: {self.position_error:.4g} ({self._relative()})\n"
                 f"orientation error: {self.orientation_error:.3g} deg\n"
-                f"path ratio: {self.path_ratio:.3g}")
+                f"path ratio: "
+                + (f"{self.path_ratio:.3g}" if self.start_distance > 0 else
+                   f"none (path length {self.path_length:.4g} from a start at the target "
+                   f"position)"))
+
+    def _relative(self) -> str:
+        if self.start_distance > 0:
+            return (f"{100 * self.position_error / self.start_distance:.3g}% of the "
+                    f"start-target distance {self.start_distance:.4g}")
+        return "the start is at the target position: no relative error"
 
 
 class Run:

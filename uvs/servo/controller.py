@@ -50,11 +50,11 @@ class Controller(ServoLoop):
             first = self.begin()
             yield self.record(np.zeros(self.actuators.count), "start", None, first.omega,
                               None, "")
+            if self.norm() < self.tolerance:  # before any deliberate move
+                raise Stop("converged", f"the start is already within tolerance: |omega| = "
+                           f"{self.norm():.3g} < {self.tolerance:.3g}; no move made")
             if len(self.fixation.candidates) > 2:
                 yield from self.fixation.choose_axes(self)
-            if self.norm() < self.tolerance:
-                raise Stop("converged", f"the start is already within tolerance: |omega| = "
-                           f"{self.norm():.3g} < {self.tolerance:.3g}")
             yield from self.fixation.fixate(self)
             try:
                 yield from self.method(self, self.fixation)
