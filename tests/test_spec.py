@@ -1,4 +1,5 @@
 import textwrap
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -82,3 +83,10 @@ def _expect_exit_2(path, key, words):
         assert words in result.output
         assert "Traceback" not in result.output
         assert len(result.output.strip().splitlines()) == 1
+
+
+def test_readme_ranges_table_is_the_schema_output():
+    from uvs.spec_ranges import ranges_table
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert ranges_table() in readme, "README: refresh the table with `uvs schema --ranges`"

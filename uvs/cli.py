@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
 import click
@@ -30,7 +29,77 @@ def _load(path: str):
         raise BadInput(str(exc)) from None
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Commands(click.Group):
+    """Every command: errors uvs raises on purpose and failed reads or writes end with exit 2
+    and one line, never a traceback."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except UvsError as exc:
+            raise BadInput(str(exc)) from None
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            raise BadInput(f"{where}{exc.strerror or exc}") from None
+
+
+def _terminate_as_interrupt() -> None:
+    """SIGTERM ends a bench or a field like Ctrl-C: queued work is dropped, workers stop."""
+    import signal
+
+    def handler(signum, frame):  # noqa: ARG001
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        pass
+
+
+def _numbers(option: str, text: str, low: float, high: float, most: int) -> tuple[float, ...]:
+    """A comma-separated list of distinct finite numbers in [low, high]."""
+    import math
+
+    items = [v.strip() for v in text.split(",")]
+    if not text.strip() or any(not v for v in items):
+        raise BadInput(f"{option}: expected numbers separated by commas, got {text!r}")
+    out: list[float] = []
+    for v in items:
+        try:
+            x = float(v)
+        except ValueError:
+            raise BadInput(f"{option}: {v!r} is not a number") from None
+        if not math.isfinite(x) or not low <= x <= high:
+            raise BadInput(f"{option}: {v} is outside [{low:g}, {high:g}]")
+        if x in out:
+            raise BadInput(f"{option}: {v} is given twice")
+        out.append(x)
+    if len(out) > most:
+        raise BadInput(f"{option}: at most {most} values, got {len(out)}")
+    return tuple(out)
+
+
+class _Finite(click.ParamType):
+    """A finite float in (low, high]."""
+
+    name = "number"
+
+    def __init__(self, low: float, high: float):
+        self.low, self.high = low, high
+
+    def convert(self, value, param, ctx):
+        import math
+
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number", param, ctx)
+        if not math.isfinite(x) or not self.low < x <= self.high:
+            self.fail(f"{value} is outside ({self.low:g}, {self.high:g}]", param, ctx)
+        return x
+
+
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="uvs")
 def main() -> None:
     """uvs: uncalibrated visual servoing experiments (Spratling & Cipolla)."""
@@ -44,40 +113,32 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
     from uvs.quiver import FieldSpec, Sample, assemble
     from uvs.spec import parse_spec
 
-    spec = parse_spec(field.spec_text, "spec.yaml")
+    if field.state != "complete":
+        click.echo(f"warning: {log} is {field.state} ("
+                   f"{'; '.join(field.problems) or 'the quiver run did not finish it'}); "
+                   f"recovered {len(field.samples)} grid poses", err=True)
+    spec = parse_spec(field.spec_text, f"{log}: spec.yaml")
     meta = field.meta
-    fs = FieldSpec(_floats(meta["depths"]), int(meta["grid"]), float(meta["extent"]),
-                   meta["orientation"])
-    samples = [Sample(tuple(d["index"]), d["cam2world"], np.array(d["omega"]),
-                      np.array(d["jacobian"]).reshape(d["rows"], d["cols"]),
-                      np.array(d["movement"])) for d in field.samples]
-    result = assemble(spec, fs, samples)
-    click.echo(f"field: {meta.get('spec_name')} ({len(samples)} grid poses, "
-               f"{meta.get('projection')})")
+    try:
+        fs = FieldSpec(_numbers("depths", meta["depths"], -1e4, 1e4, 10), int(meta["grid"]),
+                       float(meta["extent"]), meta["orientation"])
+        samples = [Sample((int(d["index"][0]), int(d["index"][1]), int(d["index"][2])),
+                          d["cam2world"],
+                          np.array(d["omega"], float),
+                          np.array(d["jacobian"], float).reshape(d["rows"], d["cols"]),
+                          np.array(d["movement"], float)) for d in field.samples]
+        result = assemble(spec, fs, samples)
+    except (KeyError, ValueError, TypeError, IndexError) as exc:
+        raise BadInput(f"{log}: a uvs field log with damaged records ({type(exc).__name__}: "
+                       f"{exc})") from None
+    click.echo(f"field: {meta.get('spec_name')} ({len(samples)} of "
+               f"{len(fs.depths) * fs.grid ** 2} grid poses, {meta.get('projection')})")
     for z, share in zip(fs.depths, result.away_fraction(), strict=True):
         click.echo(f"z = {z:g}: {100 * share:.1f}% command a movement away from the target")
     target = Path(out_dir) if out_dir else Path(log).with_name(Path(log).stem + "-figures")
     path = quiver_figure(result.positions, result.movement, result.away, fs.depths,
                          result.target, result.ambiguous, target / f"quiver.{fmt}")
     click.echo(f"figure: {path}")
-
-
-def _stop_on_signals() -> Callable[[], bool]:
-    """SIGINT and SIGTERM set a flag that the run checks between moves (a signal raised in
-    the middle of writing a record would leave a corrupt one)."""
-    import signal
-
-    flag = {"stop": False}
-
-    def handler(signum, frame):  # noqa: ARG001
-        flag["stop"] = True
-
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            signal.signal(sig, handler)
-        except ValueError:  # not the main thread (e.g. inside a test runner's thread)
-            pass
-    return lambda: flag["stop"]
 
 
 @main.command()
@@ -87,20 +148,26 @@ def _stop_on_signals() -> Callable[[], bool]:
 @click.option("--no-log", is_flag=True, help="Run without writing a log.")
 def run(spec: str, log_path: str | None, no_log: bool) -> None:
     """Run the experiment SPEC (default: experiments/default.yaml) and print a summary."""
+    from uvs.outputs import check_file
     from uvs.run import run_spec
-    from uvs.session import default_log_path, logged_run
+    from uvs.session import Interrupts, default_log_path, logged_run
 
+    if no_log and log_path:
+        raise BadInput("--log and --no-log: give one of them")
     loaded, text = _load(spec)
-    try:
-        if no_log:
-            result = run_spec(loaded)
-            path = None
-        else:
-            path = Path(log_path) if log_path else default_log_path(loaded)
+    path = None
+    if not no_log:
+        path = check_file("--log" if log_path else "log.dir", log_path or
+                          default_log_path(loaded), inputs=[spec])
+    if path is None:
+        result = run_spec(loaded)
+    else:
+        try:
             result = logged_run(loaded, text, path, " ".join(sys.argv),
-                                stop_requested=_stop_on_signals())
-    except UvsError as exc:
-        raise click.ClickException(str(exc)) from None
+                                interrupts=Interrupts().install())
+        except OSError as exc:
+            raise BadInput(f"{path}: the log could not be written ({exc.strerror or exc}); "
+                           f"what was written before is kept (uvs replay {path})") from None
     click.echo(f"{loaded.name}: {loaded.servo.method}")
     click.echo(result.summary())
     if path is not None:
@@ -122,19 +189,37 @@ def run(spec: str, log_path: str | None, no_log: bool) -> None:
 def replay(log: str, out_dir: str | None, fmt: str, verify: bool,
            repair_to: str | None) -> None:
     """Summarise a run log and regenerate its figures from the log alone."""
-    from uvs.log import NotMcap, read_field, read_log, repair
+    from uvs.log import log_kind, read_field, read_log, repair
+    from uvs.outputs import check_file, check_folder
 
-    try:
+    if repair_to:
+        check_file("--repair", repair_to, inputs=[log])
+    if out_dir:
+        check_folder("--out", out_dir)
+    if log_kind(log) == "field":
         field = read_field(log)
-        if field is not None:
-            _replay_field(field, log, out_dir, fmt)
-            return
-        data = read_log(log)
-    except NotMcap as exc:
-        raise BadInput(str(exc)) from None
-    if data.truncated:
+        if repair_to:
+            click.echo(f"repaired: {repair_to} ({repair(log, repair_to)} messages)")
+        _replay_field(field, log, out_dir, fmt)
+        return
+    verifier = None
+    if verify:
+        from uvs.verify import Verifier
+
+        def check(move, data) -> None:
+            nonlocal verifier
+            if verifier is None:
+                verifier = Verifier(data)
+            verifier.add(move)
+
+    data = read_log(log, keep_images=False, on_move=check if verify else None)
+    if data.state == "truncated":
         click.echo(f"warning: {log} is truncated (the run did not finish it); "
                    f"recovered {len(data.moves)} moves", err=True)
+    elif data.state == "corrupt":
+        click.echo(f"warning: {log} is corrupt: {'; '.join(data.problems[:3])}"
+                   f"{' ...' if len(data.problems) > 3 else ''}; recovered "
+                   f"{len(data.moves)} moves from the intact parts", err=True)
     res = data.result
     click.echo(f"spec: {data.run.get('spec_name', '?')}  method: {data.method or '?'}")
     click.echo(f"status: {res.get('status', 'unknown (no result recorded)')}"
@@ -147,9 +232,9 @@ def replay(log: str, out_dir: str | None, fmt: str, verify: bool,
         count = repair(log, repair_to)
         click.echo(f"repaired: {repair_to} ({count} messages)")
     if verify:
-        from uvs.verify import verify_log
+        from uvs.verify import Verifier
 
-        click.echo(verify_log(data))
+        click.echo((verifier or Verifier(data)).report())
     if not data.moves:
         click.echo("no moves recovered: no figures")
         return
@@ -171,20 +256,13 @@ def validate(spec: str) -> None:
                f"{loaded.robot.model}, {loaded.servo.method})")
 
 
-def _floats(text: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise click.BadParameter(f"expected numbers separated by commas, got {text!r}") from None
-
-
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 @click.option("--depths", default="-5,-10,-15", show_default=True,
               help="Camera z of each panel, comma-separated.")
 @click.option("--grid", type=click.IntRange(2, 201), default=21, show_default=True,
               help="Grid positions per side.")
-@click.option("--extent", type=click.FloatRange(min=0, min_open=True), default=10.0,
+@click.option("--extent", type=_Finite(0, 1e4), default=10.0,
               show_default=True, help="The grid spans +-extent around the target in x and y.")
 @click.option("--orientation", type=click.Choice(["fixate", "target"]), default="fixate",
               show_default=True, help="Camera orientation at each grid position.")
@@ -203,27 +281,39 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
            projection: str | None, out_path: str | None, data_path: str | None,
            log_path: str | None, linear: bool, jobs: int) -> None:
     """Draw the movement field of the full estimated Jacobian (the paper's Figure 6)."""
+    from uvs.outputs import check_file
     from uvs.plots import quiver_figure
     from uvs.quiver import FieldSpec, compute_field, save_data
 
+    z = _numbers("--depths", depths, -1e4, 1e4, 10)
     loaded, text = _load(spec)
     if loaded.robot.model != "free_flyer":
         raise BadInput(f"{spec}: robot.model: quiver places a free-flying camera on the grid "
                        f"(got {loaded.robot.model})")
-    field = FieldSpec(_floats(depths), grid, extent, orientation)
+    path = Path(out_path) if out_path else Path(loaded.log.dir) / f"{loaded.name}-quiver.png"
+    given = [(opt, p) for opt, p in (("--data", data_path), ("--log", log_path)) if p]
+    for opt, p in [("--out" if out_path else "log.dir", str(path))] + given:
+        if sum(Path(p).resolve() == Path(q).resolve() for _o, q in given + [("", str(path))]) > 1:
+            raise BadInput(f"{opt} {p}: the same file is given for two outputs")
+    check_file("--out" if out_path else "log.dir", path, [spec], (".png", ".svg", ".pdf"))
+    if data_path:
+        check_file("--data", data_path, [spec], (".csv", ".npz"))
+    if log_path:
+        check_file("--log", log_path, [spec])
+    field = FieldSpec(z, grid, extent, orientation)
+    _terminate_as_interrupt()
     total = len(field.depths) * grid * grid
     keep = log_path is not None and loaded.features == "contours"
     with click.progressbar(length=total, label="field", file=sys.stderr,
                            hidden=not sys.stderr.isatty()) as bar:
         result, samples = compute_field(loaded, field, projection, jobs, keep, bar.update)
     fractions = result.away_fraction()
-    for z, share in zip(field.depths, fractions, strict=True):
-        click.echo(f"z = {z:g}: {100 * share:.1f}% of {grid * grid} positions command a "
+    for depth, share in zip(field.depths, fractions, strict=True):
+        click.echo(f"z = {depth:g}: {100 * share:.1f}% of {grid * grid} positions command a "
                    f"movement away from the target")
     for i, amb in enumerate(result.ambiguous):
         click.echo(f"landmark {i}: weak-perspective ambiguous viewpoint at "
                    f"({amb[0]:.2f}, {amb[1]:.2f}, {amb[2]:.2f})")
-    path = Path(out_path) if out_path else Path(loaded.log.dir) / f"{loaded.name}-quiver.png"
     quiver_figure(result.positions, result.movement, result.away, field.depths,
                   result.target, result.ambiguous, path, log_scale=not linear)
     click.echo(f"figure: {path}")
@@ -247,7 +337,7 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
 
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
-@click.option("--starts", type=click.IntRange(1), default=200, show_default=True,
+@click.option("--starts", type=click.IntRange(1, 100_000), default=200, show_default=True,
               help="Seeded start poses from the spec's bench.start_region.")
 @click.option("--methods", default="perturbation,calibration,broyden,ibvs", show_default=True,
               help="Comma-separated; ibvs is the calibrated baseline (true depths).")
@@ -269,21 +359,30 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: 
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
     from uvs.bench import METHODS, make_jobs
     from uvs.executors import run_jobs
+    from uvs.outputs import check_folder
     from uvs.plots import bench_figures
     from uvs.report import table, write_csv
 
-    loaded, _text = _load(spec)
-    names = [m.strip() for m in methods.split(",") if m.strip()]
+    names = [m.strip() for m in methods.split(",")]
+    if not methods.strip() or any(not m for m in names):
+        raise BadInput(f"--methods: expected method names separated by commas, got {methods!r}")
     bad = [m for m in names if m not in METHODS]
     if bad:
         raise BadInput(f"--methods: unknown method {bad[0]!r}; choose from {', '.join(METHODS)}")
+    twice = [m for i, m in enumerate(names) if m in names[:i]]
+    if twice:
+        raise BadInput(f"--methods: {twice[0]} is given twice")
+    levels = _numbers("--noise", noise, 0.0, 100.0, 20)
+    loaded, _text = _load(spec)
     if loaded.robot.model != "free_flyer" and "ibvs" in names:
         raise BadInput(f"{spec}: robot.model: the ibvs baseline drives the free flyer only")
     if moving and loaded.target_motion is None:
         raise BadInput(f"{spec}: target_motion: --moving needs a target_motion in the spec")
-    out = Path(out_dir) if out_dir else Path(loaded.log.dir) / f"bench-{loaded.name}"
+    out = check_folder("--out" if out_dir else "log.dir", out_dir or
+                       Path(loaded.log.dir) / f"bench-{loaded.name}")
     log_dir = str((out / "logs").resolve()) if logs and not moving else ""
-    work = make_jobs(loaded, names, list(_floats(noise)), starts, moving, log_dir)
+    _terminate_as_interrupt()
+    work = make_jobs(loaded, names, list(levels), starts, moving, log_dir)
     with click.progressbar(length=len(work), label="bench", file=sys.stderr,
                            hidden=not sys.stderr.isatty()) as bar:
         trials = run_jobs(work, jobs=jobs, scheduler=scheduler, progress=bar.update)
@@ -301,8 +400,15 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: 
 
 
 @main.command()
-def schema() -> None:
+@click.option("--ranges", is_flag=True,
+              help="Print every key's type, allowed range and default as a Markdown table.")
+def schema(ranges: bool) -> None:
     """Print the JSON Schema of experiment specs (for editors)."""
+    if ranges:
+        from uvs.spec_ranges import ranges_table
+
+        click.echo(ranges_table())
+        return
     from uvs.spec import Spec
 
     json.dump(Spec.model_json_schema(), sys.stdout, indent=2)

@@ -6,11 +6,20 @@ them; they come back in job order.
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
 from uvs.bench import Job, Trial, run_job
 from uvs.errors import UvsError
+
+CONNECT_TIMEOUT = 3  # seconds to reach a Dask scheduler before giving up
+
+
+def quiet_worker() -> None:
+    """Initializer of local worker processes: Ctrl-C reaches the whole process group, but only
+    the parent answers it (and cancels the work); workers printing tracebacks would not."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,
@@ -26,12 +35,17 @@ def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,
             out.append(run_job(job))
             tick(1)
         return out
-    with ProcessPoolExecutor(jobs) as pool:
+    pool = ProcessPoolExecutor(jobs, initializer=quiet_worker)
+    try:
         out = []
         for trial in pool.map(run_job, work, chunksize=max(1, len(work) // (8 * jobs))):
             out.append(trial)
             tick(1)
-        return out
+    except BaseException:  # Ctrl-C, SIGTERM, a failed job: drop the queued work at once
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+    return out
 
 
 def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> list[Trial]:
@@ -41,7 +55,14 @@ def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> l
         raise UvsError("--scheduler needs Dask: pip install 'uvs[cluster]'") from None
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                            dashboard_address=None) if scheduler == "local" else None
-    client = Client(cluster if cluster is not None else scheduler)
+    try:
+        client = Client(cluster if cluster is not None else scheduler,
+                        timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise UvsError(f"--scheduler {scheduler}: cannot reach the Dask scheduler within "
+                       f"{CONNECT_TIMEOUT} s ({type(exc).__name__}: {exc})") from None
     try:
         futures = client.map(run_job, list(work), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}

@@ -95,10 +95,10 @@ def _contours(image: np.ndarray) -> list[np.ndarray]:
 def contours(data: LogData, out: Path, fmt: str = "png") -> Path:
     """Landmark contours at target, start and final pose, from the recorded images (Fig. 4d)."""
     fig, ax = plt.subplots(figsize=FIGSIZE)
-    images = [m for m in data.moves if m.image is not None]
     views = [("target", data.target_image, "k")]
-    if images:
-        views += [("start", images[0].image, "tab:green"), ("final", images[-1].image, "tab:red")]
+    if data.start_image is not None:
+        views += [("start", data.start_image, "tab:green"),
+                  ("final", data.final_image, "tab:red")]
     shape = None
     for name, image, colour in views:
         if image is None:

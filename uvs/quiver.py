@@ -155,7 +155,9 @@ def compute_field(spec: Spec, field: FieldSpec, projection: str | None = None, j
     samples: list[Sample] = []
     results: Iterable[list[Sample]]
     if jobs > 1:
-        pool = ProcessPoolExecutor(jobs)
+        from uvs.executors import quiet_worker
+
+        pool = ProcessPoolExecutor(jobs, initializer=quiet_worker)
         results = pool.map(_chunk, args)
     else:
         pool = None
@@ -165,9 +167,12 @@ def compute_field(spec: Spec, field: FieldSpec, projection: str | None = None, j
             samples.extend(part)
             if progress is not None:
                 progress(len(part))
-    finally:
+    except BaseException:  # Ctrl-C, SIGTERM: drop the queued rows at once
         if pool is not None:
-            pool.shutdown()
+            pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    if pool is not None:
+        pool.shutdown()
     return assemble(spec, field, samples), samples
 
 

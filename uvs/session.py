@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +16,42 @@ from uvs.records import Move
 from uvs.robots.scorbot import JOINT_NAMES, ScorbotER7, link_frames
 from uvs.run import Run, RunResult
 from uvs.spec import Spec
+
+
+class Interrupts:
+    """SIGINT and SIGTERM for a logged run: while the run computes (noise sampling, a long
+    render, a move) a signal interrupts it at once as a KeyboardInterrupt; while a record is
+    written, or the file finished, it is held and ends the run right after (a signal in the
+    middle of a record would leave a corrupt one)."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.armed = False
+
+    def install(self) -> Interrupts:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                signal.signal(sig, self._handler)
+            except ValueError:  # not the main thread (e.g. inside a test runner's thread)
+                pass
+        return self
+
+    def _handler(self, signum, frame) -> None:  # noqa: ARG002
+        self.requested = True
+        if self.armed:
+            self.armed = False
+            raise KeyboardInterrupt
+
+    @contextmanager
+    def computing(self) -> Iterator[None]:
+        """Signals interrupt at once inside this block."""
+        if self.requested:
+            raise KeyboardInterrupt
+        self.armed = True
+        try:
+            yield
+        finally:
+            self.armed = False
 
 
 def default_log_path(spec: Spec) -> Path:
@@ -32,14 +70,14 @@ def result_metadata(result: RunResult) -> dict[str, str]:
 
 def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
                on_move: Callable[[Move], None] | None = None,
-               stop_requested: Callable[[], bool] | None = None,
+               interrupts: Interrupts | None = None,
                **run_options) -> RunResult:
     """Run ``spec`` writing every move to ``path``.
 
-    ``stop_requested`` is asked after every move (the CLI answers it from SIGINT and SIGTERM,
-    so a signal never lands in the middle of writing a record); a KeyboardInterrupt is
-    handled too. Either ends the run with status ``interrupted`` and a finished, readable file.
-    ``run_options`` go to :class:`~uvs.run.Run` (a bench's start pose and noise).
+    ``interrupts`` (the CLI's SIGINT and SIGTERM) interrupt the computation at once and wait
+    for a record being written; a KeyboardInterrupt is handled too. Either ends the run with
+    status ``interrupted`` and a finished, readable file. ``run_options`` go to
+    :class:`~uvs.run.Run` (a bench's start pose and noise).
     """
     run = Run(spec, render=True, **run_options)
     meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
@@ -64,11 +102,17 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             else scene.render(run.target2world)
         log.write_scene([lm.world_vertices() for lm in scene.landmarks], target_image,
                         scene.target_points if scene.contours is None else None)
-        for move in run.moves():
+        moves = run.moves()
+        computing = interrupts.computing if interrupts is not None else nullcontext
+        while True:
+            with computing():
+                move = next(moves, None)
+            if move is None:
+                break
             log.write(move)
             if on_move is not None:
                 on_move(move)
-            if stop_requested is not None and stop_requested():
+            if interrupts is not None and interrupts.requested:
                 break
         result = run.result if run.result is not None else run.interrupt()
     except KeyboardInterrupt:

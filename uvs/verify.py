@@ -1,4 +1,5 @@
-"""``uvs replay --verify``: recompute omega from what the log recorded and compare."""
+"""``uvs replay --verify``: recompute omega from what the log recorded and compare, one move at
+a time as the log streams by."""
 
 from __future__ import annotations
 
@@ -7,57 +8,77 @@ import numpy as np
 from uvs.contours import ContourFeatures
 from uvs.features import affine_from_points, invariants
 from uvs.log import LogData
+from uvs.records import Move
 from uvs.spec import parse_spec
 
 
-def verify_log(data: LogData) -> str:
+class Verifier:
     """Largest difference between recorded omega and omega recomputed from the record.
 
     Contours: from the recorded images, tracked from the recorded target image as in the run.
-    Points: from the recorded image points.
+    Points: from the recorded image points. Built from what the log holds before its moves
+    (the spec, the target image or points); :meth:`add` each move, then :meth:`report`.
     """
-    if not data.spec_text:
-        return "verify: the log holds no spec"
-    spec = parse_spec(data.spec_text, "spec.yaml")
-    width = spec.camera.resolution[0]
-    if spec.features == "contours":
-        pad = 0 if spec.camera.field_of_view == "bounded" else width // 2
-        return _verify_contours(data, width, len(spec.landmarks), pad)
-    if not data.target_points:
-        return "verify: the log holds no target points to recompute from"
-    worst, checked = 0.0, 0
+
+    def __init__(self, data: LogData):
+        self.data, self.worst, self.checked = data, 0.0, 0
+        self.problem = ""
+        self.features: ContourFeatures | None = None
+        if not data.spec_text:
+            self.problem = "the log holds no spec"
+            return
+        spec = parse_spec(data.spec_text, "spec.yaml")
+        self.width = spec.camera.resolution[0]
+        self.contours = spec.features == "contours"
+        if self.contours:
+            if data.target_image is None:
+                self.problem = "the log holds no target image"
+                return
+            # with an unbounded field of view the features were computed on a canvas padded by
+            # ``pad`` on each side, rebuilt here with black borders (exact while the landmarks
+            # stay inside the frame)
+            self.pad = 0 if spec.camera.field_of_view == "bounded" else self.width // 2
+            h, w = data.target_image.shape
+            inset = (self.pad, self.pad, w + self.pad, h + self.pad)
+            self.features = ContourFeatures(self._canvas(data.target_image),
+                                            len(spec.landmarks), self.width, inset)
+        elif not data.target_points:
+            self.problem = "the log holds no target points to recompute from"
+
+    def _canvas(self, image: np.ndarray) -> np.ndarray:
+        return np.pad(image, self.pad) if self.pad else image
+
+    def add(self, move: Move) -> None:
+        if self.problem or not np.all(np.isfinite(move.omega)) or not move.omega.size:
+            return
+        if self.features is not None:
+            if move.image is None:
+                return
+            meas = self.features.measure(self._canvas(move.image))
+            if not meas:
+                self.problem = f"move {move.move}: {meas.reason}"
+                return
+            again = meas.omega
+        else:
+            if not move.points:
+                return
+            again = np.concatenate([invariants(affine_from_points(t, p), self.width)
+                                    for t, p in zip(self.data.target_points, move.points,
+                                                    strict=True)])
+        self.worst = max(self.worst, float(np.abs(again - move.omega).max()))
+        self.checked += 1
+
+    def report(self) -> str:
+        if self.problem:
+            return f"verify: {self.problem}"
+        source = "images" if self.features is not None else "points"
+        return f"verify: {self.checked} moves recomputed from recorded {source}; largest " \
+               f"|omega| difference {self.worst:.3g}"
+
+
+def verify_log(data: LogData) -> str:
+    """Verify a log read with its images kept."""
+    verifier = Verifier(data)
     for move in data.moves:
-        if not move.points or not np.all(np.isfinite(move.omega)):
-            continue
-        again = np.concatenate([invariants(affine_from_points(t, p), width)
-                                for t, p in zip(data.target_points, move.points, strict=True)])
-        worst = max(worst, float(np.abs(again - move.omega).max()))
-        checked += 1
-    return f"verify: {checked} moves recomputed from recorded points; largest |omega| " \
-           f"difference {worst:.3g}"
-
-
-def _verify_contours(data: LogData, width: int, count: int, pad: int) -> str:
-    """The log holds the camera's frames; with an unbounded field of view the features were
-    computed on a canvas padded by ``pad`` on each side, rebuilt here with black borders (so
-    the check is exact while the landmarks stay inside the frame)."""
-    if data.target_image is None:
-        return "verify: the log holds no target image"
-    h, w = data.target_image.shape
-    inset = (pad, pad, w + pad, h + pad)
-
-    def canvas(image: np.ndarray) -> np.ndarray:
-        return np.pad(image, pad) if pad else image
-
-    features = ContourFeatures(canvas(data.target_image), count, width, inset)
-    worst, checked = 0.0, 0
-    for move in data.moves:
-        if move.image is None or not np.all(np.isfinite(move.omega)) or not move.omega.size:
-            continue
-        meas = features.measure(canvas(move.image))
-        if not meas:
-            return f"verify: move {move.move}: {meas.reason}"
-        worst = max(worst, float(np.abs(meas.omega - move.omega).max()))
-        checked += 1
-    return f"verify: {checked} moves recomputed from recorded images; largest |omega| " \
-           f"difference {worst:.3g}"
+        verifier.add(move)
+    return verifier.report()

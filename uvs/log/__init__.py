@@ -9,13 +9,15 @@ camera), ``/servo/omega``, ``/servo/jacobian``, ``/servo/command`` (uvs.* JSON),
 Metadata ``uvs.run`` and ``uvs.result``; the spec verbatim as attachment ``spec.yaml``.
 
 The package's rooms: ``schemas`` (topics, JSON schemas, payload encoders), ``writer`` (run and
-field logs, background flush), ``reader`` (logs back into records) and ``repair``.
+field logs, background flush), ``scan`` (one streaming pass that survives truncated and corrupt
+files), ``reader`` (logs back into records) and ``repair``.
 """
 
-from uvs.log.reader import FieldData, LogData, NotMcap, read_field, read_log
+from uvs.log.reader import FieldData, LogData, NotUvsLog, log_kind, read_field, read_log
 from uvs.log.repair import repair
+from uvs.log.scan import NotMcap
 from uvs.log.schemas import raw_image
 from uvs.log.writer import FieldLog, RunLog, utc_stamp
 
-__all__ = ["FieldData", "FieldLog", "LogData", "NotMcap", "RunLog", "raw_image", "read_field",
-           "read_log", "repair", "utc_stamp"]
+__all__ = ["FieldData", "FieldLog", "LogData", "NotMcap", "NotUvsLog", "RunLog", "log_kind",
+           "raw_image", "read_field", "read_log", "repair", "utc_stamp"]

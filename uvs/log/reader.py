@@ -3,18 +3,19 @@
 
 from __future__ import annotations
 
-import io
+import dataclasses
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
-from mcap.exceptions import McapError
-from mcap.reader import NonSeekingReader, make_reader
+from google.protobuf.message import DecodeError
 
 from uvs.errors import UvsError
+from uvs.log.scan import Scan, scan
 from uvs.log.schemas import pose_matrix
 from uvs.records import Move
 
@@ -24,22 +25,33 @@ class FieldData:
     meta: dict[str, str]
     spec_text: str
     samples: list[dict[str, Any]]
+    state: str = "complete"  # complete, truncated or corrupt
+    problems: list[str] = field(default_factory=list)
 
 
 def read_field(path: str | Path) -> FieldData | None:
     """The field recorded by :class:`FieldLog`, or None if ``path`` is a run log."""
-    msgs, _truncated, atts, meta = raw_records(Path(path))
-    info = next((dict(m.metadata) for m in meta if m.name == "uvs.field"), None)
-    if info is None:
+    if log_kind(path) != "field":
         return None
-    spec_text = next((a.data.decode("utf-8") for a in atts if a.name == "spec.yaml"), "")
-    samples = []
-    for _schema, channel, message in msgs:
-        if channel.topic == "/field/sample":
+    samples: list[dict[str, Any]] = []
+    bad = 0
+
+    def take(channel: Any, message: Any) -> None:
+        nonlocal bad
+        if channel.topic != "/field/sample":
+            return
+        try:
             d = json.loads(message.data)
             d["cam2world"] = pose_matrix(d["pose"])
             samples.append(d)
-    return FieldData(info, spec_text, samples)
+        except (ValueError, KeyError, TypeError, IndexError):
+            bad += 1
+
+    found = scan(path, take)
+    state, problems = _state_note(found, bad)
+    info = found.metadata.get("uvs.field", {})
+    spec_text = _text(found)
+    return FieldData(info, spec_text, samples, state, problems)
 
 
 @dataclass
@@ -55,7 +67,11 @@ class LogData:
     method: str = ""
     landmarks: list[np.ndarray] = field(default_factory=list)
     target_image: np.ndarray | None = None
-    truncated: bool = False
+    truncated: bool = False  # cut short (a killed run); see state
+    state: str = "complete"  # complete, truncated or corrupt
+    problems: list[str] = field(default_factory=list)  # the damage a corrupt log showed
+    start_image: np.ndarray | None = None  # the first and last recorded camera images (kept
+    final_image: np.ndarray | None = None  # even when the moves' images are not)
     counts: dict[str, int] = field(default_factory=dict)
     logs: list[str] = field(default_factory=list)
     target_points: list[np.ndarray] = field(default_factory=list)
@@ -64,69 +80,86 @@ class LogData:
     target_links: np.ndarray | None = None
 
 
-class NotMcap(UvsError):
-    """The file is not an MCAP file."""
+class NotUvsLog(UvsError):
+    """A valid MCAP file that uvs did not write."""
 
 
-MAGIC = b"\x89MCAP0\r\n"
+def log_kind(path: str | Path) -> str:
+    """``run`` or ``field``, from what a uvs log writes before its first chunk; raises
+    :class:`NotMcap` or :class:`NotUvsLog`."""
+    found = scan(path, stop_at_first_chunk=True)
+    if not found.header:
+        raise NotUvsLog(f"{path}: starts with the MCAP magic but its records cannot be read ("
+                        f"{'; '.join(found.problems) or 'no header'}): not a usable log")
+    if "uvs.field" in found.metadata:
+        return "field"
+    if "uvs.run" in found.metadata or (found.library.startswith("uvs") and not found.metadata):
+        return "run"
+    names = ", ".join(sorted(found.metadata)) or "none"
+    raise NotUvsLog(f"{path}: a valid MCAP file but not a uvs log (written by "
+                    f"{found.library or 'an unnamed library'!r}; metadata: {names}; a uvs log "
+                    f"has uvs.run or uvs.field)")
 
 
-def raw_records(path: Path) -> tuple[list[Any], bool, list[Any], list[Any]]:
-    """(messages as (schema, channel, message)), truncated?, attachments, metadata."""
-    with open(path, "rb") as fh:
-        if fh.read(len(MAGIC)) != MAGIC:
-            raise NotMcap(f"{path}: not an MCAP file")
-    try:
-        with open(path, "rb") as fh:
-            reader = make_reader(fh)
-            msgs = list(reader.iter_messages(log_time_order=True))
-            atts = list(reader.iter_attachments())
-            meta = list(reader.iter_metadata())
-        return msgs, False, atts, meta
-    except Exception:  # noqa: BLE001 - no usable summary/footer: stream what survived
-        pass
-    msgs, atts, meta = [], [], []
-    with open(path, "rb") as fh:
-        data = fh.read()
-    reader = NonSeekingReader(io.BytesIO(data), validate_crcs=False)
-    try:
-        for item in reader.iter_messages(log_time_order=False):  # unordered: it streams
-            msgs.append(item)
-    except (McapError, EOFError, ValueError, KeyError, Exception):  # noqa: BLE001
-        pass
-    # attachments and metadata sit before the first chunk: a second streaming pass finds them
-    from mcap.records import Attachment, Metadata
-    from mcap.stream_reader import StreamReader
-
-    try:
-        for rec in StreamReader(io.BytesIO(data), skip_magic=False,
-                                emit_chunks=True).records:
-            if isinstance(rec, Attachment):
-                atts.append(rec)
-            elif isinstance(rec, Metadata):
-                meta.append(rec)
-    except Exception:  # noqa: BLE001
-        pass
-    msgs.sort(key=lambda item: item[2].log_time)
-    return msgs, True, atts, meta
+def _text(found: Scan) -> str:
+    att = found.attachments.get("spec.yaml")
+    return "" if att is None else att.data.decode("utf-8", "replace")
 
 
-def read_log(path: str | Path) -> LogData:
-    """Read a run log; a truncated file (killed run) gives what its complete chunks hold."""
+def _state_note(found: Scan, undecodable: int) -> tuple[str, list[str]]:
+    problems = list(found.problems)
+    if undecodable:
+        problems.append(f"{undecodable} message(s) could not be decoded")
+    state = found.state if not undecodable or found.state == "corrupt" else "corrupt"
+    return state, problems
+
+
+def read_log(path: str | Path, keep_images: bool = True,
+             on_move: Callable[[Move, LogData], None] | None = None) -> LogData:
+    """Read a run log in one streaming pass; a truncated file (killed run) or a corrupt one
+    gives what its intact chunks hold, with ``state`` and ``problems`` saying which.
+
+    ``keep_images=False`` drops each move's image once ``on_move`` has seen it, so memory stays
+    bounded however long the run (``start_image`` and ``final_image`` are kept).
+    """
     path = Path(path)
-    msgs, truncated, atts, meta = raw_records(path)
-    out = LogData(truncated=truncated)
-    for m in meta:
-        if m.name == "uvs.run":
-            out.run = dict(m.metadata)
-        elif m.name == "uvs.result":
-            out.result = dict(m.metadata)
-    for a in atts:
-        if a.name == "spec.yaml":
-            out.spec_text = a.data.decode("utf-8")
-    per_move: dict[int, dict[str, Any]] = {}
-    for _schema, channel, message in msgs:
-        topic = channel.topic
+    out = LogData()
+    builder = _Moves(out, keep_images, on_move)
+    found = Scan()
+
+    def take(channel: Any, message: Any) -> None:
+        if not out.run and not out.spec_text:  # written before the first chunk
+            out.run = found.metadata.get("uvs.run", {})
+            out.spec_text = _text(found)
+        try:
+            builder.add(channel, message)
+        except (ValueError, KeyError, TypeError, IndexError, AttributeError, DecodeError):
+            builder.undecodable += 1
+
+    if log_kind(path) != "run":
+        raise NotUvsLog(f"{path}: a uvs field log (uvs quiver --log), not a run log")
+    scan(path, take, into=found)
+    builder.finish()
+    out.run = found.metadata.get("uvs.run", {})
+    out.result = found.metadata.get("uvs.result", {})
+    out.spec_text = _text(found)
+    out.state, out.problems = _state_note(found, builder.undecodable)
+    out.truncated = out.state == "truncated"
+    return out
+
+
+class _Moves:
+    """Assembles each move's messages into a :class:`Move` as soon as the next move starts
+    (a uvs log is written in move order)."""
+
+    def __init__(self, out: LogData, keep_images: bool,
+                 on_move: Callable[[Move, LogData], None] | None):
+        self.out, self.keep_images, self.on_move = out, keep_images, on_move
+        self.pending: dict[int, dict[str, Any]] = {}
+        self.undecodable = 0
+
+    def add(self, channel: Any, message: Any) -> None:
+        out, topic = self.out, channel.topic
         out.counts[topic] = out.counts.get(topic, 0) + 1
         if channel.message_encoding == "protobuf":
             img = RawImage()
@@ -135,24 +168,55 @@ def read_log(path: str | Path) -> LogData:
             if topic == "/camera/target_image":
                 out.target_image = arr
             else:
-                per_move.setdefault(message.sequence, {})["image"] = arr
-            continue
+                self._at(message.sequence)["image"] = arr
+            return
         payload = json.loads(message.data)
         if topic == "/camera/target_points":
-            out.target_points = [np.array(p) for p in payload["points"]]
+            out.target_points = [np.array(p, float) for p in payload["points"]]
         elif topic == "/landmarks":
             for ent in payload["entities"]:
-                out.landmarks += [np.array([[p["x"], p["y"], p["z"]] for p in line["points"]])
-                                  for line in ent["lines"]]
+                out.landmarks += [np.array([[p["x"], p["y"], p["z"]] for p in line["points"]],
+                                           float) for line in ent["lines"]]
         elif topic == "/log":
-            out.logs.append(payload["message"])
+            out.logs.append(str(payload["message"]))
         elif topic in ("/camera/pose", "/camera/target_pose", "/servo/omega",
                        "/servo/jacobian", "/servo/command", "/robot/joints"):
-            per_move.setdefault(message.sequence, {})[topic] = payload
-    for seq in sorted(per_move):
-        rec = per_move[seq]
+            self._at(message.sequence)[topic] = payload
+
+    def _at(self, seq: int) -> dict[str, Any]:
+        if seq not in self.pending:
+            for done in sorted(s for s in self.pending if s < seq):
+                self._emit(done)
+        return self.pending.setdefault(seq, {})
+
+    def finish(self) -> None:
+        for seq in sorted(self.pending):
+            self._emit(seq)
+
+    def _emit(self, seq: int) -> None:
+        rec = self.pending.pop(seq)
+        try:
+            move = self._move(seq, rec)
+        except (ValueError, KeyError, TypeError, IndexError, AttributeError):
+            self.undecodable += 1
+            return
+        if move is None:
+            return
+        out = self.out
+        if move.image is not None:
+            if out.start_image is None:
+                out.start_image = move.image
+            out.final_image = move.image
+        if self.on_move is not None:
+            self.on_move(move, out)
+        if not self.keep_images and move.image is not None:
+            move = dataclasses.replace(move, image=None)
+        out.moves.append(move)
+
+    def _move(self, seq: int, rec: dict[str, Any]) -> Move | None:
+        out = self.out
         if "/servo/command" not in rec or "/servo/omega" not in rec:
-            continue
+            return None
         cmd, om = rec["/servo/command"], rec["/servo/omega"]
         jac_msg = rec.get("/servo/jacobian", {})
         names = cmd["axes"]
@@ -161,11 +225,12 @@ def read_log(path: str | Path) -> LogData:
         out.method = jac_msg.get("method", out.method)
         jac = None
         if jac_msg.get("rows"):
-            jac = np.array(jac_msg["data"]).reshape(jac_msg["rows"], jac_msg["cols"])
+            jac = np.array(jac_msg["data"], float).reshape(jac_msg["rows"], jac_msg["cols"])
         upd = jac_msg.get("updated_column")
-        out.moves.append(Move(
-            move=seq, kind=cmd["kind"], command=np.array(cmd["command"]),
-            omega=np.array(om["omega"], float), step_limit=np.array(cmd["step_limit"]),
+        omega = np.array([np.nan if v is None else v for v in om["omega"]], float)
+        move = Move(
+            move=seq, kind=cmd["kind"], command=np.array(cmd["command"], float),
+            omega=omega, step_limit=np.array(cmd["step_limit"], float),
             axis=None if cmd["axis"] is None else names.index(cmd["axis"]), jacobian=jac,
             jacobian_axes=tuple(names.index(a) for a in jac_msg.get("axes", [])),
             updated_column=None if upd is None else (-1 if upd == "all" else names.index(upd)),
@@ -174,16 +239,16 @@ def read_log(path: str | Path) -> LogData:
             target2world=(pose_matrix(rec["/camera/target_pose"]["pose"])
                           if "/camera/target_pose" in rec else None),
             image=rec.get("image"),
-            points=tuple(np.array(p) for p in om.get("points", [])),
-            joints=np.array(rec["/robot/joints"]["position"]) if "/robot/joints" in rec
+            points=tuple(np.array(p, float) for p in om.get("points", [])),
+            joints=np.array(rec["/robot/joints"]["position"], float) if "/robot/joints" in rec
             else None,
-            target_joints=np.array(rec["/robot/joints"]["target"]) if "/robot/joints" in rec
-            else None,
-            robot_note=rec.get("/robot/joints", {}).get("clipped", "")))
+            target_joints=np.array(rec["/robot/joints"]["target"], float)
+            if "/robot/joints" in rec else None,
+            robot_note=rec.get("/robot/joints", {}).get("clipped", ""))
         if "/robot/joints" in rec:
-            out.links[seq] = np.array(rec["/robot/joints"]["links"])
+            out.links[seq] = np.array(rec["/robot/joints"]["links"], float)
             tl = rec["/robot/joints"].get("target_links")
             if tl:
-                out.target_links = np.array(tl)
+                out.target_links = np.array(tl, float)
             out.joint_names = rec["/robot/joints"]["names"]
-    return out
+        return move
