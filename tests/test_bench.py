@@ -79,7 +79,8 @@ def test_bench_command_writes_results(experiments, tmp_path):
     assert out.exit_code == 0, out.output
     assert "ibvs (calibrated)" in out.output
     rows = (tmp_path / "results.csv").read_text().splitlines()
-    assert rows[0].startswith("method,noise,start,status,success")
+    assert rows[0].startswith("method,appearance,noise,start,status,success")
+    assert {r.split(",")[1] for r in rows[1:]} == {"affine", "points"}
     assert len(rows) == 1 + 3 * 2 * 2
     assert "| broyden |" in (tmp_path / "summary.md").read_text()
     for name in ("success_vs_noise", "moves", "path_ratios"):

@@ -88,6 +88,7 @@ class Trial:
     orientation_error: float
     steady_position_error: float = float("nan")  # moving targets: median over the last moves
     steady_orientation_error: float = float("nan")
+    appearance: str = "affine"  # the uncalibrated methods' omega; ibvs uses image points
 
     def row(self) -> dict:
         d = asdict(self)
@@ -142,7 +143,8 @@ def run_job(job: Job) -> Trial:
                           pixel_noise=job.noise)
     return Trial(job.method, job.noise, job.start, result.outcome.status,
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
-                 result.position_error, result.orientation_error)
+                 result.position_error, result.orientation_error,
+                 appearance=_appearance(spec, job.method))
 
 
 def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
@@ -172,7 +174,11 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
                  bool(result.outcome.status in ("max_moves", "converged")),
                  result.outcome.moves, result.path_ratio, result.position_error,
                  result.orientation_error, float(np.median(tail[:, 0])),
-                 float(np.median(tail[:, 1])))
+                 float(np.median(tail[:, 1])), _appearance(spec, job.method))
+
+
+def _appearance(spec: Spec, method: str) -> str:
+    return "points" if method == "ibvs" else spec.appearance
 
 
 def make_jobs(spec: Spec, methods: list[str], noises: list[float], starts: int,

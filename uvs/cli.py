@@ -111,14 +111,15 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
 
     from uvs.plots import quiver_figure
     from uvs.quiver import FieldSpec, Sample, assemble
-    from uvs.spec import parse_spec
+    from uvs.spec import parse_spec, with_appearance
 
     if field.state != "complete":
         click.echo(f"warning: {log} is {field.state} ("
                    f"{'; '.join(field.problems) or 'the quiver run did not finish it'}); "
                    f"recovered {len(field.samples)} grid poses", err=True)
-    spec = parse_spec(field.spec_text, f"{log}: spec.yaml")
     meta = field.meta
+    spec = with_appearance(parse_spec(field.spec_text, f"{log}: spec.yaml"),
+                           meta.get("appearance"), f"{log}: uvs.field appearance")
     try:
         fs = FieldSpec(_numbers("depths", meta["depths"], -1e4, 1e4, 10), int(meta["grid"]),
                        float(meta["extent"]), meta["orientation"])
@@ -132,7 +133,8 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
         raise BadInput(f"{log}: a uvs field log with damaged records ({type(exc).__name__}: "
                        f"{exc})") from None
     click.echo(f"field: {meta.get('spec_name')} ({len(samples)} of "
-               f"{len(fs.depths) * fs.grid ** 2} grid poses, {meta.get('projection')})")
+               f"{len(fs.depths) * fs.grid ** 2} grid poses, {meta.get('projection')}, "
+               f"{meta.get('appearance', 'affine')} appearance)")
     for z, share in zip(fs.depths, result.away_fraction(), strict=True):
         click.echo(f"z = {z:g}: {100 * share:.1f}% command a movement away from the target")
     target = Path(out_dir) if out_dir else Path(log).with_name(Path(log).stem + "-figures")
@@ -268,6 +270,8 @@ def validate(spec: str) -> None:
               show_default=True, help="Camera orientation at each grid position.")
 @click.option("--projection", type=click.Choice(["perspective", "weak_perspective"]),
               default=None, help="Override the spec's projection.")
+@click.option("--appearance", type=click.Choice(["affine", "projective"]), default=None,
+              help="Override the spec's appearance (affine: 6, projective: 8 per landmark).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
               help="Figure file (.png, .svg, .pdf); default <name>-quiver.png in log.dir.")
 @click.option("--data", "data_path", type=click.Path(dir_okay=False), default=None,
@@ -278,15 +282,18 @@ def validate(spec: str) -> None:
 @click.option("--jobs", type=click.IntRange(1, 64), default=2, show_default=True,
               help="Processes to compute the field with.")
 def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
-           projection: str | None, out_path: str | None, data_path: str | None,
+           projection: str | None, appearance: str | None, out_path: str | None,
+           data_path: str | None,
            log_path: str | None, linear: bool, jobs: int) -> None:
     """Draw the movement field of the full estimated Jacobian (the paper's Figure 6)."""
     from uvs.outputs import check_file
     from uvs.plots import quiver_figure
     from uvs.quiver import FieldSpec, compute_field, save_data
+    from uvs.spec import with_appearance
 
     z = _numbers("--depths", depths, -1e4, 1e4, 10)
     loaded, text = _load(spec)
+    loaded = with_appearance(loaded, appearance, "--appearance")
     if loaded.robot.model != "free_flyer":
         raise BadInput(f"{spec}: robot.model: quiver places a free-flying camera on the grid "
                        f"(got {loaded.robot.model})")
@@ -327,7 +334,7 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
                 "depths": ",".join(f"{z:g}" for z in field.depths), "grid": str(grid),
                 "extent": f"{extent:g}", "orientation": orientation,
                 "projection": projection or loaded.camera.projection,
-                "command_line": " ".join(sys.argv)}
+                "appearance": loaded.appearance, "command_line": " ".join(sys.argv)}
         log = FieldLog(log_path, text, meta)
         for s in sorted(samples, key=lambda s: s.index):
             log.write(s.index, s.cam2world, s.omega, s.jacobian, s.movement, s.image)
@@ -345,6 +352,9 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
               help="Pixel noise levels, comma-separated.")
 @click.option("--moving", is_flag=True,
               help="Track the spec's target_motion and report steady-state errors.")
+@click.option("--appearance", type=click.Choice(["affine", "projective"]), default=None,
+              help="Override the spec's appearance (6 affine or 8 projective parameters per "
+                   "landmark) for the uncalibrated methods.")
 @click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True,
               help="Local processes.")
 @click.option("--scheduler", default=None,
@@ -354,8 +364,9 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
               help="Folder for results.csv, summary.md and plots (default: log.dir/bench-<name>).")
 @click.option("--logs", is_flag=True,
               help="Also write every run's MCAP log to <out>/logs (uncalibrated methods).")
-def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: int,
-          scheduler: str | None, out_dir: str | None, logs: bool) -> None:
+def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
+          appearance: str | None, jobs: int, scheduler: str | None, out_dir: str | None,
+          logs: bool) -> None:
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
     from uvs.bench import METHODS, make_jobs
     from uvs.executors import run_jobs
@@ -372,8 +383,11 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: 
     twice = [m for i, m in enumerate(names) if m in names[:i]]
     if twice:
         raise BadInput(f"--methods: {twice[0]} is given twice")
+    from uvs.spec import with_appearance
+
     levels = _numbers("--noise", noise, 0.0, 100.0, 20)
     loaded, _text = _load(spec)
+    loaded = with_appearance(loaded, appearance, "--appearance")
     if loaded.robot.model != "free_flyer" and "ibvs" in names:
         raise BadInput(f"{spec}: robot.model: the ibvs baseline drives the free flyer only")
     if moving and loaded.target_motion is None:
@@ -390,7 +404,8 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool, jobs: 
     out.mkdir(parents=True, exist_ok=True)
     write_csv(trials, out / "results.csv")
     (out / "summary.md").write_text(
-        f"# uvs bench: {loaded.name}\n\n{starts} starts; success within 1% of the "
+        f"# uvs bench: {loaded.name}\n\n{starts} starts; appearance {loaded.appearance} "
+        f"({loaded.layout().block} parameters per landmark); success within 1% of the "
         f"start-target distance noise-free (2% with noise) and 1 degree; ibvs is the "
         f"calibrated baseline (true depths).\n\n{table(trials, moving, markdown=True)}\n",
         encoding="utf-8")

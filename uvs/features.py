@@ -51,3 +51,4 @@ def affine_from_invariants(omega: np.ndarray, width: float) -> Affine:
     m = np.eye(2) + 0.5 * np.array([[div + def1, def2 - curl], [def2 + curl, div - def1]])
     return Affine(matrix=m, translation=np.array([tx, ty]) * width)
 
+

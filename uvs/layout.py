@@ -1,7 +1,8 @@
 """Where each number of omega sits: one description of the feature vector.
 
 omega is a stack of per-landmark blocks of named appearance parameters (the paper's six affine
-invariants ``div, curl, def1, def2, tx, ty``). Everything that reads omega by position (the
+invariants ``div, curl, def1, def2, tx, ty``, or with projective appearance those and ``px,
+py``). Everything that reads omega by position (the
 servo's fixation and servoed rows, the log's labels, replay and the movement field) asks a
 :class:`FeatureLayout` instead of doing arithmetic on the block size.
 """
@@ -14,6 +15,8 @@ from functools import cached_property
 import numpy as np
 
 AFFINE = ("div", "curl", "def1", "def2", "tx", "ty")
+PROJECTIVE = AFFINE + ("px", "py")  # and the homography's perspective row (uvs.projective)
+APPEARANCES = {"affine": AFFINE, "projective": PROJECTIVE}
 FIXATION = ("tx", "ty")  # the landmark centroid's image displacement, over the image width
 
 
@@ -25,11 +28,20 @@ class FeatureLayout:
     names: tuple[str, ...] = AFFINE
 
     @classmethod
+    def of(cls, appearance: str, landmarks: int) -> FeatureLayout:
+        """The layout of ``landmarks`` landmarks under ``appearance`` (affine | projective)."""
+        return cls(landmarks, APPEARANCES[appearance])
+
+    @classmethod
     def affine_for(cls, size: int) -> FeatureLayout:
         """The affine layout of an omega of ``size`` entries (a whole number of blocks)."""
         if size % len(AFFINE):
             raise ValueError(f"omega of {size} entries is not a whole number of affine blocks")
         return cls(size // len(AFFINE))
+
+    @property
+    def appearance(self) -> str:
+        return next(k for k, v in APPEARANCES.items() if v == self.names)
 
     @property
     def block(self) -> int:

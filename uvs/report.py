@@ -8,7 +8,7 @@ from pathlib import Path
 
 from uvs.bench import Trial, summarise
 
-COLUMNS = ("method", "noise", "start", "status", "success", "moves", "path_ratio",
+COLUMNS = ("method", "appearance", "noise", "start", "status", "success", "moves", "path_ratio",
            "position_error", "orientation_error", "steady_position_error",
            "steady_orientation_error")
 
@@ -18,6 +18,15 @@ def groups(trials: list[Trial]) -> dict[tuple[str, float], list[Trial]]:
     for t in trials:
         out[(t.method, t.noise)].append(t)
     return dict(out)
+
+
+def method_label(method: str, trials: list[Trial]) -> str:
+    """The method as tables and plots name it: ibvs is calibrated, and projective appearance
+    is said (affine, the paper's, is the default)."""
+    if method == "ibvs":
+        return "ibvs (calibrated)"
+    kinds = {t.appearance for t in trials}
+    return method + (" (projective)" if kinds == {"projective"} else "")
 
 
 def write_csv(trials: list[Trial], path: Path) -> None:
@@ -38,7 +47,7 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> 
     for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (kv[0][1],
                                                                               kv[0][0])):
         s = summarise(ts)
-        row = [method + (" (calibrated)" if method == "ibvs" else ""), f"{noise:g}",
+        row = [method_label(method, ts), f"{noise:g}",
                str(s["runs"]), f"{100 * s['success']:.0f}%", f"{s['median_moves']:.0f}",
                f"{s['p90_moves']:.0f}", f"{s['median_path_ratio']:.3f}",
                f"{s['median_position_error']:.3g}", f"{s['median_orientation_error']:.3g}",

@@ -151,7 +151,7 @@ def make_scene(spec: Spec, pixel_noise: float | None = None, projection: str | N
                  pixel_noise=spec.camera.pixel_noise if pixel_noise is None else pixel_noise,
                  bounded=spec.camera.field_of_view == "bounded", rng=spec.seed,
                  features=features or spec.features, blur=spec.camera.blur,
-                 grey_noise=spec.camera.grey_noise)
+                 grey_noise=spec.camera.grey_noise, appearance=spec.appearance)
 
 
 def world_motion(spec: Spec, scene: Scene) -> np.ndarray | None:

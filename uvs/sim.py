@@ -12,8 +12,8 @@ import numpy as np
 
 from uvs.camera import Intrinsics, depths, project
 from uvs.contours import ContourFeatures
-from uvs.features import affine_from_points, invariants
 from uvs.landmarks import Landmark
+from uvs.projective import appearance_of
 from uvs.records import Measurement
 from uvs.render import degrade, render, render_view
 
@@ -24,13 +24,15 @@ class Scene:
     def __init__(self, landmarks: Sequence[Landmark], intrinsics: Intrinsics,
                  target2world: np.ndarray, pixel_noise: float = 0.0,
                  bounded: bool = False, rng: np.random.Generator | int | None = None,
-                 features: str = "points", blur: float = 0.0, grey_noise: float = 0.0):
+                 features: str = "points", blur: float = 0.0, grey_noise: float = 0.0,
+                 appearance: str = "affine"):
         self.landmarks = list(landmarks)
         self.intrinsics = intrinsics
         self.pixel_noise = pixel_noise
         self.bounded = bounded
         self.rng = np.random.default_rng(rng)
         self.features, self.blur, self.grey_noise = features, blur, grey_noise
+        self.appearance = appearance
         self.last_image: np.ndarray | None = None
         target_points = self.image_points(target2world, noise=False)
         if target_points is None:
@@ -91,7 +93,7 @@ class Scene:
                 if np.any((p < -0.5) | (p > np.array([w - 0.5, h - 0.5]))):
                     return Measurement(np.zeros(0), ok=False,
                                        reason=f"landmark {i} is partly outside the image")
-        omega = np.concatenate([invariants(affine_from_points(t, p), w)
+        omega = np.concatenate([appearance_of(t, p, w, self.appearance)
                                 for t, p in zip(self.target_points, pts, strict=True)])
         point = np.mean([p.mean(axis=0) for p in pts], axis=0)
         return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,

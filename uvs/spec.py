@@ -246,6 +246,7 @@ class Spec(Strict):
     target: PoseSpec
     start: PoseSpec
     features: Literal["points", "contours"] = "points"
+    appearance: Literal["affine", "projective"] = "affine"  # 6 or 8 parameters per landmark
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
     target_motion: TargetMotionSpec | None = None
@@ -280,7 +281,7 @@ class Spec(Strict):
 
     def layout(self) -> FeatureLayout:
         """Where each landmark's appearance parameters sit in omega."""
-        return FeatureLayout(len(self.landmarks))
+        return FeatureLayout.of(self.appearance, len(self.landmarks))
 
     def intrinsics(self) -> Intrinsics:
         w, h = self.camera.resolution
@@ -385,7 +386,27 @@ def parse_spec(text: str, path: str = "<spec>") -> Spec:
             problem += f" (and {len(errors) - 1} more problem{'s' * (len(errors) > 2)})"
         raise SpecError(path, key, problem) from None
     _check_visibility(spec, path)
+    check_appearance(spec, path)
     return spec
+
+
+def with_appearance(spec: Spec, appearance: str | None, path: str = "<spec>") -> Spec:
+    """``spec`` with another appearance (None: unchanged), checked like a spec's own."""
+    if appearance is None or appearance == spec.appearance:
+        return spec
+    out = spec.model_copy(update={"appearance": appearance})
+    check_appearance(out, path)
+    return out
+
+
+def check_appearance(spec: Spec, path: str) -> None:
+    if spec.appearance != "projective":
+        return
+    for i, lm in enumerate(spec.landmarks):
+        if len(lm.polygon()) < 4:
+            raise SpecError(path, f"landmarks[{i}].vertices", "appearance: projective fits a "
+                            f"homography, which needs at least 4 vertices (got "
+                            f"{len(lm.polygon())})")
 
 
 def _check_robot_poses(spec: Spec, path: str) -> None:

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from uvs.contours import ContourFeatures
-from uvs.features import affine_from_points, invariants
 from uvs.log import LogData
+from uvs.projective import appearance_of
 from uvs.records import Move
 from uvs.spec import parse_spec
 
@@ -29,6 +29,7 @@ class Verifier:
             return
         spec = parse_spec(data.spec_text, "spec.yaml")
         self.width = spec.camera.resolution[0]
+        self.appearance = spec.appearance
         self.contours = spec.features == "contours"
         if self.contours:
             if data.target_image is None:
@@ -62,7 +63,7 @@ class Verifier:
         else:
             if not move.points:
                 return
-            again = np.concatenate([invariants(affine_from_points(t, p), self.width)
+            again = np.concatenate([appearance_of(t, p, self.width, self.appearance)
                                     for t, p in zip(self.data.target_points, move.points,
                                                     strict=True)])
         self.worst = max(self.worst, float(np.abs(again - move.omega).max()))

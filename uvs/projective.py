@@ -1,0 +1,119 @@
+"""Projective appearance: the homography between a landmark's target and current views, as
+eight parameters ``(div, curl, def1, def2, tx, ty, px, py)``, all zero at the target.
+
+Image coordinates are taken relative to the target view's vertex centroid ``c`` and divided by
+the image width ``W``: ``x = (u_target - c) / W``, ``y = (u_current - c) / W``. The homography,
+scaled so that ``H[2, 2] = 1``, is
+
+    y = (A x + t) / (p . x + 1),    H = [[A, t], [p^T, 1]].
+
+At the centroid (``x = 0``) the current image point is ``c + W t`` and the map's derivative is
+``M = A - t p^T``: the first six parameters are the affine invariants of ``(M, W t)`` (for an
+affine ``H`` exactly today's omega; near the target the same to first order), and ``(px, py)
+= p``, the perspective row in width-normalised coordinates, whose scale matches ``tx, ty``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uvs.features import Affine, affine_from_invariants, affine_from_points, invariants
+
+
+@dataclass(frozen=True)
+class Homography:
+    """``H`` (3, 3, ``H[2, 2] = 1``) in the width-normalised coordinates about ``centre``."""
+
+    matrix: np.ndarray
+    centre: np.ndarray  # (2,) target view centroid, px
+    width: float
+
+    def apply(self, target: np.ndarray) -> np.ndarray:
+        """Current-image pixel positions of (N, 2) target-image pixel positions."""
+        x = (np.asarray(target, float) - self.centre) / self.width
+        h = np.column_stack([x, np.ones(len(x))]) @ self.matrix.T
+        return h[:, :2] / h[:, 2:] * self.width + self.centre
+
+
+def normalise(pixel_homography: np.ndarray, centre: np.ndarray, width: float) -> np.ndarray:
+    """A pixel-to-pixel homography in the width-normalised coordinates about ``centre``."""
+    s = np.array([[width, 0.0, centre[0]], [0.0, width, centre[1]], [0.0, 0.0, 1.0]])
+    h = np.linalg.inv(s) @ pixel_homography @ s
+    return h / h[2, 2]
+
+
+def homography_from_points(target: np.ndarray, current: np.ndarray, width: float,
+                           refine: int = 0) -> Homography:
+    """Homography from (N >= 4, 2) target points to matched current points: the normalised
+    DLT (exact for exact points), then ``refine`` Gauss-Newton steps on the reprojection error
+    (the maximum-likelihood fit under Gaussian pixel noise; no-ops for exact points).
+
+    Written out rather than ``cv2.findHomography``: OpenCV's refinement stops at about 1e-5 px
+    on exact points, a floor far above the 1e-8 in omega the servo reaches."""
+    target = np.asarray(target, float)
+    current = np.asarray(current, float)
+    centre = target.mean(axis=0)
+    x = (target - centre) / width
+    y = (current - centre) / width
+    scale = max(float(np.sqrt((x ** 2).sum(axis=1).mean())), 1e-12)  # x spread ~ 1 for DLT
+    xs, ys = x / scale, y / scale
+    n = len(x)
+    rows = np.zeros((2 * n, 9))
+    ones = np.ones(n)
+    rows[0::2, 0:3] = np.column_stack([xs, ones])
+    rows[0::2, 6:9] = -ys[:, :1] * np.column_stack([xs, ones])
+    rows[1::2, 3:6] = np.column_stack([xs, ones])
+    rows[1::2, 6:9] = -ys[:, 1:] * np.column_stack([xs, ones])
+    h = np.linalg.svd(rows)[2][-1].reshape(3, 3)
+    d = np.diag([scale, scale, 1.0])
+    h = d @ h @ np.linalg.inv(d)  # back from the spread-normalised coordinates
+    h = h / h[2, 2]
+    for _ in range(refine):
+        h = _gauss_newton(h, x, y)
+    return Homography(h, centre, width)
+
+
+def _gauss_newton(h: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """One Gauss-Newton step on sum |y - H(x)|^2 over the 8 free entries (H[2, 2] = 1)."""
+    xh = np.column_stack([x, np.ones(len(x))])
+    num = xh @ h[:2].T  # (N, 2)
+    den = xh @ h[2]  # (N,)
+    pred = num / den[:, None]
+    r = (y - pred).ravel()
+    jac = np.zeros((2 * len(x), 8))
+    jac[0::2, 0:3] = xh / den[:, None]
+    jac[1::2, 3:6] = xh / den[:, None]
+    jac[0::2, 6:8] = -pred[:, :1] * x / den[:, None]
+    jac[1::2, 6:8] = -pred[:, 1:] * x / den[:, None]
+    step, *_ = np.linalg.lstsq(jac, r, rcond=None)
+    return h + np.append(step, 0.0).reshape(3, 3)
+
+
+def projective_invariants(hom: Homography) -> np.ndarray:
+    """(8,) ``div, curl, def1, def2, tx, ty, px, py`` of a homography."""
+    h = hom.matrix
+    a, t, p = h[:2, :2], h[:2, 2], h[2, :2]
+    m = a - np.outer(t, p)
+    return np.concatenate([invariants(Affine(m, t * hom.width), hom.width), p])
+
+
+def homography_from_invariants(omega: np.ndarray, centre: np.ndarray,
+                               width: float) -> Homography:
+    """Inverse of :func:`projective_invariants`."""
+    omega = np.asarray(omega, float)
+    aff = affine_from_invariants(omega[:6], width)
+    t, p = aff.translation / width, omega[6:8]
+    a = aff.matrix + np.outer(t, p)
+    return Homography(np.block([[a, t[:, None]], [p[None, :], np.ones((1, 1))]]),
+                      np.asarray(centre, float), width)
+
+
+def appearance_of(target: np.ndarray, current: np.ndarray, width: float,
+                  appearance: str = "affine") -> np.ndarray:
+    """One landmark's omega block from matched points: the 6 affine invariants, or the 8
+    projective parameters of the fitted homography."""
+    if appearance == "projective":
+        return projective_invariants(homography_from_points(target, current, width))
+    return invariants(affine_from_points(target, current), width)
