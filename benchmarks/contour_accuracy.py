@@ -1,6 +1,15 @@
-"""Accuracy and cost of the moment-based affine estimate on random warps of each preset.
+"""Accuracy and cost of the moment-based affine estimate on random warps of each preset, and
+(``--projective``) of the homography refined by ECC alignment on random perspective warps.
 
     python benchmarks/contour_accuracy.py [--warps 1000] [--blur 1 --grey-noise 20]
+                                          [--projective]
+
+Projective: the affine warp above composed with a perspective row of up to 0.002 / px about
+the shape's centre (up to about 15% of scale change across a shape of radius 80 px); the
+estimate is the moment-based affine refined by ``uvs.align`` (what ``appearance: projective``
+does with contours); the error is the mean distance of the mapped vertices; ms/pair times the
+extraction of the current region, its moments and the alignment (the target's are computed
+once in a run).
 
 For each warp: render the preset (radius 40 to 80 px, 640 x 480) before and after a random affine
 warp (scale 0.6 to 1.5, rotation +-180 deg, shear +-0.3), extract both regions, estimate the
@@ -62,19 +71,67 @@ def run(preset: str, warps: int, blur: float, noise: float, rng) -> tuple[np.nda
     return np.array(errors), times
 
 
+def perspective_warp(rng, centre: np.ndarray) -> np.ndarray:
+    """A pixel homography about ``centre``: random affine, shift and perspective row."""
+    h = np.eye(3)
+    h[:2, :2] = random_warp(rng)
+    h[:2, 2] = rng.uniform(-30, 30, 2)
+    h[2, :2] = rng.uniform(-0.002, 0.002, 2)
+    c = np.array([[1, 0, centre[0]], [0, 1, centre[1]], [0, 0, 1.0]])
+    return c @ h @ np.linalg.inv(c)
+
+
+def run_projective(preset: str, warps: int, blur: float, noise: float,
+                   rng) -> tuple[np.ndarray, list]:
+    from uvs.align import TargetRegion
+
+    errors, times = [], []
+    for _ in range(warps):
+        radius = rng.uniform(40, 80)
+        base = preset_vertices(preset, 1.0)
+        base = base / np.linalg.norm(base, axis=1).max() * radius
+        centre = np.array([320.0, 240.0]) + rng.uniform(-40, 40, 2)
+        src = base + centre
+        hom = perspective_warp(rng, centre)
+        d = np.column_stack([src, np.ones(len(src))]) @ hom.T
+        dst = d[:, :2] / d[:, 2:]
+        im1, im2 = draw(src, rng, blur, noise), draw(dst, rng, blur, noise)
+        r1 = extract_regions(im1, 1)
+        target = TargetRegion(im1, r1[0].box, r1[0].near)
+        t0 = time.perf_counter()
+        r2 = extract_regions(im2, 1)
+        est = affine_from_moments(r1[0].moments, r2[0].moments)
+        fit = None
+        if est:
+            initial = np.eye(3)
+            ct, cc = r1[0].moments.centroid, r2[0].moments.centroid
+            initial[:2, :2], initial[:2, 2] = est.matrix, cc - est.matrix @ ct
+            fit = target.align(im2, initial)
+        times.append(time.perf_counter() - t0)
+        if fit is None or not fit:
+            errors.append(np.inf)
+            continue
+        m = np.column_stack([src, np.ones(len(src))]) @ fit.matrix.T
+        errors.append(float(np.linalg.norm(m[:, :2] / m[:, 2:] - dst, axis=1).mean()))
+    return np.array(errors), times
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--warps", type=int, default=1000)
     ap.add_argument("--blur", type=float, default=0.0)
     ap.add_argument("--grey-noise", type=float, default=0.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--projective", action="store_true",
+                    help="perspective warps, homography by moments + ECC alignment")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
     print(f"{'preset':10} {'median px':>9} {'p95 px':>7} {'max px':>8} {'> 5 px':>7} "
           f"{'failed':>6} {'ms/pair':>8}")
     for preset in PRESETS:
-        err, times = run(preset, args.warps, args.blur, args.grey_noise, rng)
+        err, times = (run_projective if args.projective else run)(
+            preset, args.warps, args.blur, args.grey_noise, rng)
         finite = err[np.isfinite(err)]
         print(f"{preset:10} {np.median(err):9.3f} {np.percentile(err, 95):7.3f} "
               f"{finite.max() if finite.size else np.nan:8.3f} "

@@ -54,7 +54,7 @@ def test_fitted_homography_is_the_plane_homography(rvc3):
         truth = normalise(plane_homography(rvc3, target, cam), uv_t.mean(axis=0), intr.width)
         np.testing.assert_allclose(fitted.matrix, truth, atol=1e-9)
         om = projective_invariants(fitted)
-        back = homography_from_invariants(om, fitted.centre, intr.width)
+        back = homography_from_invariants(om, fitted.centre, intr.width, fitted.spread)
         np.testing.assert_allclose(back.matrix, fitted.matrix, atol=1e-12)
     zero = projective_invariants(homography_from_points(uv_t, uv_t, intr.width))
     np.testing.assert_allclose(zero, 0, atol=1e-12)
@@ -128,7 +128,8 @@ def test_projective_rotation_moves_px_py_and_derivative_matches(rvc3):
                                                              intr.width))) / (2 * h)
         an = (normalise(plane_homography(rvc3, target, cam_p), centre, intr.width)
               - normalise(plane_homography(rvc3, target, cam_m), centre, intr.width)) / (2 * h)
-        np.testing.assert_allclose(fd[6:], an[2, :2], rtol=1e-5, atol=1e-8)
+        spread = homography_from_points(uv_t, uv_t, intr.width).spread
+        np.testing.assert_allclose(fd[6:], spread * an[2, :2], rtol=1e-5, atol=1e-8)
         if axis < 2:
             assert abs(fd[6 + (1 - axis)]) > 0.1  # tilting moves the perspective row
 

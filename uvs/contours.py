@@ -14,8 +14,10 @@ import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from uvs.align import TargetRegion
 from uvs.features import Affine, invariants
 from uvs.moments import Moments, affine_from_moments, complex_moments, image_moments, whitening
+from uvs.projective import Homography, normalise, projective_invariants
 from uvs.records import Measurement
 
 THRESHOLD = 128
@@ -27,6 +29,8 @@ MIN_AREA = 20  # px: smaller components are noise
 class Region:
     moments: Moments
     touches_border: bool
+    box: tuple[int, int, int, int] = (0, 0, 0, 0)  # x0, y0, x1, y1 of ``near``, px
+    near: np.ndarray | None = None  # the component and its MARGIN border, as a 0/1 mask
 
     @cached_property
     def whitened(self) -> np.ndarray:
@@ -72,7 +76,7 @@ def extract_regions(image: np.ndarray, count: int,
         m = image_moments(weights, origin=(float(x0), float(y0)))
         touches = (x + cx <= frame[0] or y + cy <= frame[1] or x + cx + cw >= frame[2]
                    or y + cy + ch >= frame[3])
-        out.append(Region(m, bool(touches)))
+        out.append(Region(m, bool(touches), (int(x0), int(y0), int(x1), int(y1)), near))
     return out
 
 
@@ -101,13 +105,17 @@ class ContourFeatures:
     """Omega of each landmark from images: the target view is recorded from a target image."""
 
     def __init__(self, target_image: np.ndarray, count: int, width: int,
-                 inset: tuple[int, int, int, int] | None = None, bounded: bool = True):
+                 inset: tuple[int, int, int, int] | None = None, bounded: bool = True,
+                 appearance: str = "affine"):
         self.count, self.width, self.inset, self.bounded = count, width, inset, bounded
+        self.appearance = appearance
         regions = extract_regions(target_image, count, inset)
         if len(regions) < count:
             raise ValueError(f"the target image shows {len(regions)} landmark region(s), "
                              f"expected {count}")
         self.target = regions  # landmark i is the i-th largest region of the target view
+        self.aligners = [TargetRegion(target_image, r.box, r.near) for r in regions] \
+            if appearance == "projective" else []
         self.previous: list[Region] | None = None
         self.offset = np.array(inset[:2], float) if inset else np.zeros(2)
 
@@ -129,7 +137,20 @@ class ContourFeatures:
             est = affine_from_moments(t.moments, c.moments, target_whitened=t.whitened)
             if not est:
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
-            omega.append(invariants(Affine(est.matrix, est.translation), self.width))
+            if not self.aligners:
+                omega.append(invariants(Affine(est.matrix, est.translation), self.width))
+                continue
+            ct, cc = t.moments.centroid, c.moments.centroid
+            initial = np.eye(3)
+            initial[:2, :2], initial[:2, 2] = est.matrix, cc - est.matrix @ ct
+            fit = self.aligners[i].align(image, initial)
+            if not fit:
+                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {fit.reason}")
+            assert fit.matrix is not None
+            spread = float(np.sqrt((t.moments.mu[2, 0] + t.moments.mu[0, 2])
+                                   / t.moments.area)) / self.width
+            omega.append(projective_invariants(Homography(
+                normalise(fit.matrix, ct, self.width), ct, self.width, spread)))
         self.previous = current
         point = np.mean([c.moments.centroid for c in current], axis=0) - self.offset
         target = np.mean([t.moments.centroid for t in self.target], axis=0) - self.offset

@@ -9,8 +9,16 @@ scaled so that ``H[2, 2] = 1``, is
 
 At the centroid (``x = 0``) the current image point is ``c + W t`` and the map's derivative is
 ``M = A - t p^T``: the first six parameters are the affine invariants of ``(M, W t)`` (for an
-affine ``H`` exactly today's omega; near the target the same to first order), and ``(px, py)
-= p``, the perspective row in width-normalised coordinates, whose scale matches ``tx, ty``.
+affine ``H`` exactly today's omega; near the target div, curl, def1, def2 agree to second
+order, while tx, ty, the image of the target centroid rather than the mean of the current
+vertices, agree to first order), and ``(px, py) = s p``: the perspective row in
+width-normalised coordinates times the landmark's spread ``s`` (the RMS distance of its target
+view from its centroid, over the image width).
+
+Why ``s p`` and not ``p``: ``p . x`` is the relative change of scale across the landmark, so
+``s p`` is dimensionless like div and def, and pixel noise disturbs it as much as it disturbs
+them (``p`` alone carries ``1 / s`` times more noise: with it, broyden at 0.5 px succeeded in
+66% / 20% of fig3a / fig3b starts; with ``s p``, 100% / 100%).
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ class Homography:
     matrix: np.ndarray
     centre: np.ndarray  # (2,) target view centroid, px
     width: float
+    spread: float  # RMS distance of the target view from its centroid, over the width
 
     def apply(self, target: np.ndarray) -> np.ndarray:
         """Current-image pixel positions of (N, 2) target-image pixel positions."""
@@ -72,7 +81,7 @@ def homography_from_points(target: np.ndarray, current: np.ndarray, width: float
     h = h / h[2, 2]
     for _ in range(refine):
         h = _gauss_newton(h, x, y)
-    return Homography(h, centre, width)
+    return Homography(h, centre, width, float(np.sqrt((x ** 2).sum(axis=1).mean())))
 
 
 def _gauss_newton(h: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -96,18 +105,18 @@ def projective_invariants(hom: Homography) -> np.ndarray:
     h = hom.matrix
     a, t, p = h[:2, :2], h[:2, 2], h[2, :2]
     m = a - np.outer(t, p)
-    return np.concatenate([invariants(Affine(m, t * hom.width), hom.width), p])
+    return np.concatenate([invariants(Affine(m, t * hom.width), hom.width), p * hom.spread])
 
 
-def homography_from_invariants(omega: np.ndarray, centre: np.ndarray,
-                               width: float) -> Homography:
+def homography_from_invariants(omega: np.ndarray, centre: np.ndarray, width: float,
+                               spread: float) -> Homography:
     """Inverse of :func:`projective_invariants`."""
     omega = np.asarray(omega, float)
     aff = affine_from_invariants(omega[:6], width)
-    t, p = aff.translation / width, omega[6:8]
+    t, p = aff.translation / width, omega[6:8] / spread
     a = aff.matrix + np.outer(t, p)
     return Homography(np.block([[a, t[:, None]], [p[None, :], np.ones((1, 1))]]),
-                      np.asarray(centre, float), width)
+                      np.asarray(centre, float), width, spread)
 
 
 def appearance_of(target: np.ndarray, current: np.ndarray, width: float,

@@ -49,7 +49,7 @@ class Scene:
             self.target_image = self.camera_image(target2world)
             inset = (self.pad, self.pad, self.pad + w, self.pad + h)
             self.contours = ContourFeatures(self.target_image, len(self.landmarks), w, inset,
-                                            bounded=True)
+                                            bounded=True, appearance=appearance)
 
     def camera_image(self, cam2world: np.ndarray) -> np.ndarray:
         """What the camera records (on the padded canvas): vertex jitter, blur, grey noise."""

@@ -42,7 +42,8 @@ class Verifier:
             h, w = data.target_image.shape
             inset = (self.pad, self.pad, w + self.pad, h + self.pad)
             self.features = ContourFeatures(self._canvas(data.target_image),
-                                            len(spec.landmarks), self.width, inset)
+                                            len(spec.landmarks), self.width, inset,
+                                            appearance=spec.appearance)
         elif not data.target_points:
             self.problem = "the log holds no target points to recompute from"
 
