@@ -2,7 +2,7 @@
 from each spec's own start, at the spec's tolerance and at a tight one.
 
     python benchmarks/peer_scenes.py [--specs experiments/rvc3.yaml,experiments/visp-4pts.yaml]
-                                     [--tight 1e-8]
+                                     [--tight 1e-8] [--appearance projective]
 
 Prints moves, path ratio, final position error (fraction of the start-target distance) and
 orientation error per scene, method and tolerance. Noise-free runs: one run each is the figure.
@@ -16,7 +16,7 @@ from pathlib import Path
 from uvs.bench import with_method
 from uvs.ibvs import run_baseline
 from uvs.run import run_spec
-from uvs.spec import load_spec
+from uvs.spec import load_spec, with_appearance
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("broyden", "calibration", "perturbation", "ibvs")
@@ -26,12 +26,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--specs", default="experiments/rvc3.yaml,experiments/visp-4pts.yaml")
     ap.add_argument("--tight", type=float, default=1e-8)
+    ap.add_argument("--appearance", choices=["affine", "projective"], default=None,
+                    help="override the specs' appearance for the uncalibrated methods")
     args = ap.parse_args()
     print("| scene | method | tolerance | status | moves | path ratio | pos. err / distance "
           "| ori. err (deg) |")
     print("|" + " --- |" * 8)
     for path in args.specs.split(","):
         spec, _ = load_spec(ROOT / path)
+        spec = with_appearance(spec, args.appearance)
         for tolerance in (spec.servo.tolerance, args.tight):
             for method in METHODS:
                 tuned = with_method(spec, method, tolerance=tolerance, max_moves=3000)

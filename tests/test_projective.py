@@ -162,3 +162,34 @@ def test_projective_run_logs_eight_labels_and_verifies(experiments, tmp_path):
     assert len([m for m in data.moves if m.move > 0]) <= 40
     report = verify_log(data)
     assert "largest |omega| difference 0" in report, report
+
+
+def test_contour_homography_alignment_recovers_a_perspective_warp():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import contour_accuracy
+
+    rng = np.random.default_rng(3)
+    for preset in ("l_shape", "pie270", "irregular"):
+        err, _ = contour_accuracy.run_projective(preset, 10, 0.0, 0.0, rng)
+        assert np.all(np.isfinite(err)) and np.median(err) < 0.05 and err.max() < 0.3, err
+        err, _ = contour_accuracy.run_projective(preset, 5, 1.0, 20.0, rng)
+        assert np.all(np.isfinite(err)) and np.median(err) < 0.3, err
+
+
+@pytest.mark.slow
+def test_projective_contours_servo(experiments, tmp_path):
+    from uvs.log import read_log
+    from uvs.verify import verify_log
+
+    text = (experiments / "fig3a-contours.yaml").read_text() + "appearance: projective\n"
+    spec = tmp_path / "c.yaml"
+    spec.write_text(text)
+    log = tmp_path / "c.mcap"
+    out = CliRunner().invoke(main, ["run", str(spec), "--log", str(log)])
+    assert out.exit_code == 0 and "status: converged" in out.output, out.output
+    data = read_log(log)
+    assert data.labels[-2:] == ["L0.px", "L0.py"]
+    assert "recomputed from recorded images" in verify_log(data)

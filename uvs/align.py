@@ -105,8 +105,8 @@ class TargetRegion:
             return Alignment(None, "the region left the image")
         x0, y0, x1, y1 = box
         crop = image[y0:y1, x0:x1].astype(np.float32)
-        gy_img, gx_img = np.gradient(crop)
-        stack = cv2.merge([crop, gx_img.astype(np.float32), gy_img.astype(np.float32)])
+        grads = np.gradient(crop)  # (d/dy, d/dx)
+        stack = np.dstack([crop, grads[1], grads[0]]).astype(np.float32)
         offset = np.array([x0, y0], float)
         u, num = self.u, self.num
         x, y = u[:, 0], u[:, 1]

@@ -170,7 +170,8 @@ def run(spec: str, log_path: str | None, no_log: bool) -> None:
         except OSError as exc:
             raise BadInput(f"{path}: the log could not be written ({exc.strerror or exc}); "
                            f"what was written before is kept (uvs replay {path})") from None
-    click.echo(f"{loaded.name}: {loaded.servo.method}")
+    click.echo(f"{loaded.name}: {loaded.servo.method}"
+               + (" (projective appearance)" if loaded.appearance == "projective" else ""))
     click.echo(result.summary())
     if path is not None:
         click.echo(f"log: {path}")
@@ -223,7 +224,8 @@ def replay(log: str, out_dir: str | None, fmt: str, verify: bool,
                    f"{' ...' if len(data.problems) > 3 else ''}; recovered "
                    f"{len(data.moves)} moves from the intact parts", err=True)
     res = data.result
-    click.echo(f"spec: {data.run.get('spec_name', '?')}  method: {data.method or '?'}")
+    click.echo(f"spec: {data.run.get('spec_name', '?')}  method: {data.method or '?'}  "
+               f"appearance: {data.run.get('appearance', 'affine')}")
     click.echo(f"status: {res.get('status', 'unknown (no result recorded)')}"
                + (f" ({res['reason']})" if "reason" in res else ""))
     moves = sum(1 for m in data.moves if m.move > 0)
