@@ -19,11 +19,12 @@ run: $(STAMP)
 
 # The TypeScript reference reader for the log test; skipped (with a reason) where node is absent.
 NODE_STAMP := .node/.installed
-$(NODE_STAMP):
+$(NODE_STAMP): Makefile
 	@if command -v npm >/dev/null 2>&1; then \
 	  npm install --silent --no-audit --no-fund --prefix .node @mcap/core@2 @mcap/support@1 \
-	    && touch $(NODE_STAMP) || echo "note: npm install of @mcap/core failed; its test will skip"; \
-	else echo "note: no npm here; the @mcap/core log test will skip"; fi
+	    @foxglove/schemas@2 ajv@8 \
+	    && touch $(NODE_STAMP) || echo "note: npm install of @mcap/core or @foxglove/schemas failed; their tests will skip"; \
+	else echo "note: no npm here; the @mcap/core and Foxglove schema tests will skip"; fi
 
 node-mcap: $(NODE_STAMP)
 

@@ -16,7 +16,7 @@ from google.protobuf.message import DecodeError
 
 from uvs.errors import UvsError
 from uvs.log.scan import Scan, scan
-from uvs.log.schemas import pose_matrix
+from uvs.log.schemas import SCENE_TOPIC, pose_matrix, scene_polygons
 from uvs.records import Move
 
 
@@ -161,6 +161,9 @@ class _Moves:
     def add(self, channel: Any, message: Any) -> None:
         out, topic = self.out, channel.topic
         out.counts[topic] = out.counts.get(topic, 0) + 1
+        if topic == SCENE_TOPIC:
+            out.landmarks += scene_polygons(message.data)
+            return
         if channel.message_encoding == "protobuf":
             img = RawImage()
             img.ParseFromString(message.data)
@@ -173,10 +176,6 @@ class _Moves:
         payload = json.loads(message.data)
         if topic == "/camera/target_points":
             out.target_points = [np.array(p, float) for p in payload["points"]]
-        elif topic == "/landmarks":
-            for ent in payload["entities"]:
-                out.landmarks += [np.array([[p["x"], p["y"], p["z"]] for p in line["points"]],
-                                           float) for line in ent["lines"]]
         elif topic == "/log":
             out.logs.append(str(payload["message"]))
         elif topic in ("/camera/pose", "/camera/target_pose", "/servo/omega",

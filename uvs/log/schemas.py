@@ -36,18 +36,6 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                                      "rotation": QUAT}),
     "foxglove.Log": obj({"timestamp": TIME, "level": INT, "message": STR, "name": STR,
                           "file": STR, "line": INT}),
-    "foxglove.SceneUpdate": obj({
-        "deletions": {"type": "array", "items": obj({})},
-        "entities": {"type": "array", "items": obj({
-            "timestamp": TIME, "frame_id": STR, "id": STR, "lifetime": TIME,
-            "frame_locked": {"type": "boolean"},
-            "lines": {"type": "array", "items": obj({
-                "type": INT, "pose": POSE, "thickness": NUM,
-                "scale_invariant": {"type": "boolean"},
-                "points": {"type": "array", "items": VEC3}, "color": COLOR,
-            })},
-        })},
-    }),
     "uvs.ImagePoints": obj({"timestamp": TIME, "points": {"type": "array", "items": {
         "type": "array", "items": ARR}}}),
     # null where a landmark was lost
@@ -69,12 +57,13 @@ SCHEMAS: dict[str, dict[str, Any]] = {
 }
 TOPICS = {
     "/camera/pose": "foxglove.PoseInFrame", "/camera/target_pose": "foxglove.PoseInFrame",
-    "/tf": "foxglove.FrameTransform", "/log": "foxglove.Log", "/landmarks": "foxglove.SceneUpdate",
+    "/tf": "foxglove.FrameTransform", "/log": "foxglove.Log",
     "/servo/omega": "uvs.Omega", "/servo/jacobian": "uvs.Jacobian",
     "/servo/command": "uvs.Command", "/camera/target_points": "uvs.ImagePoints",
     "/robot/joints": "uvs.Joints",
 }
 IMAGE_TOPICS = ("/camera/image", "/camera/target_image")
+SCENE_TOPIC = "/landmarks"  # foxglove.SceneUpdate, protobuf: built with the published message
 LOG_LEVEL = {"info": 2, "warning": 3, "error": 4}
 
 
@@ -127,3 +116,33 @@ def raw_image(image: np.ndarray, ns: int) -> bytes:
     pixels = np.ascontiguousarray(image, np.uint8)
     return b"".join((msg.SerializeToString(), b"\x32", _varint(pixels.nbytes),
                      pixels.data.cast("B")))
+
+
+def scene_update(polygons: list[np.ndarray], ns: int = 0) -> bytes:
+    """The landmarks as a ``foxglove.SceneUpdate`` (protobuf), one closed line per polygon in
+    frame ``world``: built with Foxglove's published message class, so every field the schema
+    requires is present (a hand-written JSON version lacked ``metadata`` and others)."""
+    from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    update = SceneUpdate()
+    entity = update.entities.add(id="landmarks", frame_id="world", frame_locked=False)
+    entity.timestamp.FromNanoseconds(ns)
+    for poly in polygons:
+        line = entity.lines.add(type=LinePrimitive.LINE_LOOP, thickness=2.0,
+                                scale_invariant=True)
+        line.pose.orientation.w = 1.0
+        line.color.r, line.color.g, line.color.b, line.color.a = 0.1, 0.6, 1.0, 1.0
+        for x, y, z in np.asarray(poly, float).tolist():
+            line.points.add(x=x, y=y, z=z)
+    return update.SerializeToString()
+
+
+def scene_polygons(data: bytes) -> list[np.ndarray]:
+    """The polygons of a ``/landmarks`` message written by :func:`scene_update`."""
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    update = SceneUpdate()
+    update.ParseFromString(data)
+    return [np.array([[p.x, p.y, p.z] for p in line.points], float)
+            for ent in update.entities for line in ent.lines]

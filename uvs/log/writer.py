@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
@@ -20,6 +21,7 @@ from uvs.log.schemas import (
     INT,
     LOG_LEVEL,
     POSE,
+    SCENE_TOPIC,
     SCHEMAS,
     SIM_STEP_NS,
     TOPICS,
@@ -28,6 +30,7 @@ from uvs.log.schemas import (
     obj,
     pose_payload,
     raw_image,
+    scene_update,
     stamp,
 )
 from uvs.records import Move
@@ -76,6 +79,11 @@ class RunLog:
         for topic in IMAGE_TOPICS:
             self._channels[topic] = self._writer.register_channel(topic, "protobuf",
                                                                   image_schema)
+        scene_schema = self._writer.register_schema(
+            "foxglove.SceneUpdate", "protobuf",
+            build_file_descriptor_set(SceneUpdate).SerializeToString())
+        self._channels[SCENE_TOPIC] = self._writer.register_channel(SCENE_TOPIC, "protobuf",
+                                                                    scene_schema)
         _add_meta_and_spec(self._writer, "uvs.run", run_meta, spec_text)
         self._since_flush = 0
         # A chunk is compressed and written by one background thread: zstd releases the GIL, so
@@ -122,13 +130,7 @@ class RunLog:
     def write_scene(self, landmarks: list[np.ndarray], target_image: np.ndarray | None,
                     target_points: list[np.ndarray] | None = None) -> None:
         """The landmarks (world polygons), target image and target image points, at time 0."""
-        lines = [{"type": 1, "pose": pose_payload(np.eye(4)), "thickness": 2.0,
-                  "scale_invariant": True,
-                  "points": [{"x": p[0], "y": p[1], "z": p[2]} for p in lm.tolist()],
-                  "color": {"r": 0.1, "g": 0.6, "b": 1.0, "a": 1.0}} for lm in landmarks]
-        self._json("/landmarks", 0, 0, {"deletions": [], "entities": [{
-            "timestamp": stamp(0), "frame_id": "world", "id": "landmarks",
-            "lifetime": stamp(0), "frame_locked": False, "lines": lines}]})
+        self._add(SCENE_TOPIC, 0, 0, scene_update(landmarks))
         if target_image is not None:
             self._image("/camera/target_image", 0, 0, target_image)
         if target_points:
