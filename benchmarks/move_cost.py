@@ -4,7 +4,7 @@ The log share is logging's part of a whole move's time (render + features + serv
 including the run's final flush and summary); issue 4 asks for at most a third.
 
     python benchmarks/move_cost.py [--spec experiments/fig3a.yaml] [--repeats 5]
-                                   [--peer /tmp/mvtb/bin/python]
+                                   [--peer /tmp/mvtb/bin/python] [--live]
 
 ``--peer`` names a Python with machinevision-toolbox-python (benchmarks/peer_ibvs.py): one
 step of Corke's IBVS is timed between this benchmark's own repeats, and each method's logged
@@ -29,14 +29,14 @@ from uvs.spec import load_spec
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def once(spec, text, method: str) -> dict[str, float]:
+def once(spec, text, method: str, live=None) -> dict[str, float]:
     spec = with_method(spec, method)
     run = Run(spec, render=False)
     t_render = t_log = 0.0
     moves = 0
     with tempfile.TemporaryDirectory() as tmp:
         log = RunLog(Path(tmp) / "x.mcap", text, {}, method, run.robot.actuators.names,
-                     spec.layout().labels())
+                     spec.layout().labels(), live=live)
         start = time.perf_counter()
         for move in run.moves():
             t0 = time.perf_counter()
@@ -72,12 +72,20 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--features", choices=["points", "contours"], default=None)
     ap.add_argument("--peer", default=None, help="a Python with machinevision-toolbox-python")
+    ap.add_argument("--live", action="store_true",
+                    help="also serve every run live (uvs run --live), no client connected")
     args = ap.parse_args()
+    live = None
+    if args.live:
+        from uvs.live import LiveServer
+
+        live = LiveServer(port=0)
     spec, text = load_spec(args.spec)
     if args.features:
         spec = spec.model_copy(update={"features": args.features})
     print(f"{spec.name}: {len(spec.landmarks)} landmark(s), {spec.features}, "
-          f"{spec.camera.resolution[0]} x {spec.camera.resolution[1]}, logging on")
+          f"{spec.camera.resolution[0]} x {spec.camera.resolution[1]}, logging on"
+          + (", live server on (no client)" if live else ""))
     # with contours the render is part of the measurement (features+servo column)
     print(f"{'method':13} {'moves':>6} {'render ms':>9} {'features+servo ms':>17} "
           f"{'log ms':>7} {'log share':>9} {'moves/s':>8} {'kB/move':>8}   "
@@ -87,7 +95,7 @@ def main() -> None:
     for method in ("calibration", "perturbation", "broyden"):
         rows = []
         for _ in range(args.repeats):
-            rows.append(once(spec, text, method))
+            rows.append(once(spec, text, method, live))
             if args.peer:
                 peer_ms.append(peer_step_ms(args.peer))
                 rows[-1]["ratio"] = 1e3 / rows[-1]["moves_per_s"] / peer_ms[-1]

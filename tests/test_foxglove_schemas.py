@@ -67,3 +67,57 @@ def test_every_foxglove_message_validates(tmp_path, name):
     report = json.loads(out.stdout) if out.stdout else {"failures": out.stderr}
     assert out.returncode == 0, report["failures"]
     assert report["checked"] == len(lines)
+
+
+def _leaves(node) -> list:
+    """Every panel in a Foxglove layout tree."""
+    if isinstance(node, str):
+        return [node]
+    return _leaves(node["first"]) + _leaves(node["second"])
+
+
+def _path_value(payload, path: str):
+    """Resolve a Foxglove message path tail such as ``omega[3]`` or ``norm`` in a payload."""
+    import re
+
+    for part in path.split("."):
+        m = re.fullmatch(r"([A-Za-z_]+)((?:\[\d+\])*)", part)
+        assert m, part
+        payload = payload[m.group(1)]
+        for index in re.findall(r"\[(\d+)\]", m.group(2)):
+            payload = payload[int(index)]
+    return payload
+
+
+def test_layout_refers_to_what_a_log_holds(tmp_path):
+    layout = json.loads((ROOT / "foxglove/uvs-layout.json").read_text())
+    panels = _leaves(layout["layout"])
+    assert set(panels) == set(layout["configById"])
+    kinds = {p.split("!")[0] for p in panels}
+    assert {"Image", "3D", "Plot", "RosOut"} <= kinds
+    spec, text = load_spec(ROOT / "experiments/fig3a.yaml")
+    path = tmp_path / "run.mcap"
+    logged_run(spec, text, path)
+    first: dict[str, dict | bytes] = {}
+    with open(path, "rb") as fh:
+        for _schema, channel, message in make_reader(fh).iter_messages():
+            if channel.topic not in first:
+                first[channel.topic] = json.loads(message.data) \
+                    if channel.message_encoding == "json" else message.data
+    used = []
+    for panel, config in layout["configById"].items():
+        if panel.startswith("Plot!"):
+            for p in config["paths"]:
+                topic, field = p["value"].split(".", 1)
+                used.append(topic)
+                assert isinstance(_path_value(first[topic], field), (int, float)), p
+        elif panel.startswith("Image!"):
+            used.append(config["imageMode"]["imageTopic"])
+        elif panel.startswith("3D!"):
+            used += list(config["topics"])
+        elif panel.startswith("RosOut!"):
+            used.append(config["topicToRender"])
+        elif panel.startswith("RawMessages!"):
+            used.append(config["topicPath"])
+    missing = sorted(set(used) - set(first))
+    assert not missing, missing

@@ -148,7 +148,15 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
 @click.option("--log", "log_path", type=click.Path(dir_okay=False),
               help="Write the MCAP log here (default: <log.dir>/<name>-<UTC time>.mcap).")
 @click.option("--no-log", is_flag=True, help="Run without writing a log.")
-def run(spec: str, log_path: str | None, no_log: bool) -> None:
+@click.option("--live", is_flag=True,
+              help="Serve the run to Foxglove over WebSocket while it goes (foxglove-sdk).")
+@click.option("--host", default="127.0.0.1", show_default=True, help="--live: address.")
+@click.option("--port", type=click.IntRange(0, 65535), default=8765, show_default=True,
+              help="--live: port (0: any free one).")
+@click.option("--pace", type=_Finite(-1e-9, 60), default=0.0, show_default=True,
+              help="--live: seconds to wait after each move, so that it can be watched.")
+def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, port: int,
+        pace: float) -> None:
     """Run the experiment SPEC (default: experiments/default.yaml) and print a summary."""
     from uvs.outputs import check_file
     from uvs.run import run_spec
@@ -156,20 +164,36 @@ def run(spec: str, log_path: str | None, no_log: bool) -> None:
 
     if no_log and log_path:
         raise BadInput("--log and --no-log: give one of them")
+    if live and no_log:
+        raise BadInput("--live and --no-log: live viewing serves what the log records")
+    if pace and not live:
+        raise BadInput("--pace: only with --live")
     loaded, text = _load(spec)
     path = None
     if not no_log:
         path = check_file("--log" if log_path else "log.dir", log_path or
                           default_log_path(loaded), inputs=[spec])
+    server = None
+    if live:
+        from uvs.live import LiveServer
+
+        server = LiveServer(host, port)
+        click.echo(f"live: {server.url} (Foxglove: open connection, Foxglove WebSocket)")
     if path is None:
         result = run_spec(loaded)
     else:
+        import time
+
+        wait = (lambda _move: time.sleep(pace)) if pace > 0 else None
         try:
             result = logged_run(loaded, text, path, " ".join(sys.argv),
-                                interrupts=Interrupts().install())
+                                interrupts=Interrupts().install(), live=server, on_move=wait)
         except OSError as exc:
             raise BadInput(f"{path}: the log could not be written ({exc.strerror or exc}); "
                            f"what was written before is kept (uvs replay {path})") from None
+        finally:
+            if server is not None:
+                server.close()
     click.echo(f"{loaded.name}: {loaded.servo.method}"
                + (" (projective appearance)" if loaded.appearance == "projective" else ""))
     click.echo(result.summary())

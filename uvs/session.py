@@ -70,14 +70,15 @@ def result_metadata(result: RunResult) -> dict[str, str]:
 
 def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
                on_move: Callable[[Move], None] | None = None,
-               interrupts: Interrupts | None = None,
+               interrupts: Interrupts | None = None, live=None,
                **run_options) -> RunResult:
     """Run ``spec`` writing every move to ``path``.
 
     ``interrupts`` (the CLI's SIGINT and SIGTERM) interrupt the computation at once and wait
     for a record being written; a KeyboardInterrupt is handled too. Either ends the run with
     status ``interrupted`` and a finished, readable file. ``run_options`` go to
-    :class:`~uvs.run.Run` (a bench's start pose and noise).
+    :class:`~uvs.run.Run` (a bench's start pose and noise). ``live`` (a
+    :class:`uvs.live.LiveServer`) gets every message the log gets.
     """
     run = Run(spec, render=True, **run_options)
     meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
@@ -95,7 +96,7 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             frames = link_frames(joints)
             return np.array([f[:3, 3] for f in frames] + [(frames[-1] @ mount)[:3, 3]])
     log = RunLog(path, spec_text, meta, spec.servo.method, run.robot.actuators.names,
-                 spec.layout().labels(), joint_names, links)
+                 spec.layout().labels(), joint_names, links, live)
     result: RunResult | None = None
     try:
         scene = run.scene

@@ -64,26 +64,32 @@ class RunLog:
 
     def __init__(self, path: str | Path, spec_text: str, run_meta: dict[str, str],
                  method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
-                 joint_names: tuple[str, ...] = (), links=None):
+                 joint_names: tuple[str, ...] = (), links=None, live=None):
         self.path = Path(path)
+        self.live = live  # a uvs.live.LiveServer: every message goes there too, same bytes
         self._stream, self._writer, image_schema = _open(self.path, run_meta, 8 * 1024 * 1024)
         self.method, self.names, self.labels = method, actuator_names, omega_labels
         # joint names and a function joints -> (L, 3) link origins, for robots with joints
         self.joint_names, self.links = joint_names, links
         self._channels: dict[str, int] = {}
-        schema_ids = {name: self._writer.register_schema(
-            name, "jsonschema", json.dumps(schema).encode()) for name, schema in SCHEMAS.items()}
+        texts = {name: json.dumps(schema).encode() for name, schema in SCHEMAS.items()}
+        schema_ids = {name: self._writer.register_schema(name, "jsonschema", text)
+                      for name, text in texts.items()}
         for topic, schema in TOPICS.items():
             self._channels[topic] = self._writer.register_channel(topic, "json",
                                                                   schema_ids[schema])
+            self._advertise(topic, "json", schema, "jsonschema", texts[schema])
+        image_fds = build_file_descriptor_set(RawImage).SerializeToString()
         for topic in IMAGE_TOPICS:
             self._channels[topic] = self._writer.register_channel(topic, "protobuf",
                                                                   image_schema)
-        scene_schema = self._writer.register_schema(
-            "foxglove.SceneUpdate", "protobuf",
-            build_file_descriptor_set(SceneUpdate).SerializeToString())
+            self._advertise(topic, "protobuf", "foxglove.RawImage", "protobuf", image_fds)
+        scene_fds = build_file_descriptor_set(SceneUpdate).SerializeToString()
+        scene_schema = self._writer.register_schema("foxglove.SceneUpdate", "protobuf",
+                                                    scene_fds)
         self._channels[SCENE_TOPIC] = self._writer.register_channel(SCENE_TOPIC, "protobuf",
                                                                     scene_schema)
+        self._advertise(SCENE_TOPIC, "protobuf", "foxglove.SceneUpdate", "protobuf", scene_fds)
         _add_meta_and_spec(self._writer, "uvs.run", run_meta, spec_text)
         self._since_flush = 0
         # A chunk is compressed and written by one background thread: zstd releases the GIL, so
@@ -96,7 +102,14 @@ class RunLog:
         self._target_pose: dict[str, Any] = {}
         self.closed = False
 
+    def _advertise(self, topic: str, encoding: str, name: str, schema_encoding: str,
+                   data: bytes) -> None:
+        if self.live is not None:
+            self.live.advertise(topic, encoding, name, schema_encoding, data)
+
     def _add(self, topic: str, seq: int, ns: int, data: bytes) -> None:
+        if self.live is not None:
+            self.live.log(topic, data, ns)
         if self._flushing is not None:
             if not self._flushing.done():
                 self._pending.append((self._channels[topic], ns, data, seq))
