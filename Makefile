@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint bench clean node-mcap
+.PHONY: install run test lint bench figures clean node-mcap
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -38,6 +38,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/servo_methods.py
+
+# docs/figures/*.png from the shipped specs (seeded; each under 200 kB)
+figures: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python tools/figures.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

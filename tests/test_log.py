@@ -308,3 +308,29 @@ def test_lost_landmark_logs_null_and_reads_back_nan(tmp_path):
             if channel.message_encoding == "json":
                 json.loads(message.data, parse_constant=no_constants)
     assert np.isnan(read_log(tmp_path / "lost.mcap").moves[0].omega).all()
+
+
+def test_replay_compares_runs_and_writes_reproducible_vector_figures(tmp_path):
+    logs = []
+    for name in ("fig3a", "fig3b"):
+        log = tmp_path / f"{name}.mcap"
+        out = CliRunner().invoke(main, ["run", str(ROOT / "experiments" / f"{name}.yaml"),
+                                        "--log", str(log)])
+        assert out.exit_code == 0, out.output
+        logs.append(str(log))
+    out = CliRunner().invoke(main, ["replay", *logs, "--out", str(tmp_path / "cmp"),
+                                    "--format", "svg"])
+    assert out.exit_code == 0, out.output
+    assert "fig3a (broyden)" in out.output and "fig3b (broyden)" in out.output
+    svg = (tmp_path / "cmp" / "trajectories.svg").read_text()
+    assert svg.count("fig3a (broyden)") == 1 and "<dc:date>" not in svg
+    for fmt in ("svg", "pdf"):
+        paths = []
+        for k in (1, 2):
+            out = CliRunner().invoke(main, ["replay", logs[0], "--out",
+                                            str(tmp_path / f"{fmt}{k}"), "--format", fmt])
+            assert out.exit_code == 0, out.output
+            paths.append(tmp_path / f"{fmt}{k}" / f"errors.{fmt}")
+        assert paths[0].read_bytes() == paths[1].read_bytes()  # no date, fixed ids
+    refused = CliRunner().invoke(main, ["replay", *logs, "--repair", str(tmp_path / "r.mcap")])
+    assert refused.exit_code == 2 and "give one log" in refused.output

@@ -204,18 +204,58 @@ def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, po
 
 
 @main.command()
-@click.argument("log", type=click.Path(dir_okay=False, exists=True))
+@click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False, exists=True))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False),
-              help="Folder for the figures (default: next to the log, <log stem>-figures).")
+              help="Folder for the figures (default: next to the (first) log, "
+                   "<log stem>-figures).")
 @click.option("--format", "fmt", type=click.Choice(["png", "svg", "pdf"]), default="png",
               show_default=True)
 @click.option("--verify", is_flag=True,
               help="Recompute omega from the recorded images and points; report the difference.")
 @click.option("--repair", "repair_to", type=click.Path(dir_okay=False),
               help="Write a complete, indexed copy of the log here.")
-def replay(log: str, out_dir: str | None, fmt: str, verify: bool,
+def replay(logs: tuple[str, ...], out_dir: str | None, fmt: str, verify: bool,
            repair_to: str | None) -> None:
-    """Summarise a run log and regenerate its figures from the log alone."""
+    """Summarise a run log and regenerate its figures from the log alone; with several run
+    logs, summarise each and draw their trajectories in one figure."""
+    if len(logs) > 1:
+        _replay_several(logs, out_dir, fmt, verify, repair_to)
+        return
+    _replay_one(logs[0], out_dir, fmt, verify, repair_to)
+
+
+def _replay_several(logs: tuple[str, ...], out_dir: str | None, fmt: str, verify: bool,
+                    repair_to: str | None) -> None:
+    from uvs.log import log_kind, read_log
+    from uvs.outputs import check_folder
+    from uvs.plots import trajectories
+
+    if repair_to:
+        raise BadInput("--repair: give one log to repair")
+    if verify:
+        raise BadInput("--verify: give one log to verify")
+    for log in logs:
+        if log_kind(log) != "run":
+            raise BadInput(f"{log}: a field log; several logs are compared as run logs only")
+    target = check_folder("--out" if out_dir else "LOG", out_dir or Path(logs[0]).with_name(
+        Path(logs[0]).stem + "-figures"))
+    runs: list = []
+    for log in logs:
+        data = read_log(log, keep_images=False)
+        res = data.result
+        name = f"{data.run.get('spec_name', Path(log).stem)} ({data.method or '?'})"
+        if any(n.startswith(name) for n, _d in runs):
+            name += f" [{Path(log).name}]"
+        click.echo(f"{log}: {name}: {res.get('status', 'unknown')}, "
+                   f"{sum(1 for m in data.moves if m.move > 0)} moves"
+                   + (f", position error {res['position_error']}" if "position_error" in res
+                      else "") + ("" if data.state == "complete" else f" ({data.state})"))
+        runs.append((name, data))
+    click.echo(f"figure: {trajectories(runs, target, fmt)}")
+
+
+def _replay_one(log: str, out_dir: str | None, fmt: str, verify: bool,
+                repair_to: str | None) -> None:
     from uvs.log import log_kind, read_field, read_log, repair
     from uvs.outputs import check_file, check_folder
 

@@ -17,57 +17,130 @@ FIGSIZE = (8.0, 6.0)
 DPI = 100  # every figure is 800 x 600 px as PNG
 
 
+# Vector output that a paper can include and a repository can diff: text as text, no date, a
+# fixed id salt (the same log gives the same bytes).
+plt.rcParams.update({"svg.fonttype": "none", "svg.hashsalt": "uvs", "pdf.fonttype": 42})
+_METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None},
+             "png": {"Software": None}}
+
+
 def _save(fig, out: Path, name: str, fmt: str) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.{fmt}"
-    fig.savefig(path, dpi=DPI, format=fmt)
+    fig.savefig(path, dpi=DPI, format=fmt, metadata=_METADATA.get(fmt),
+                bbox_inches="tight" if fmt != "png" else None)
     plt.close(fig)
     return path
 
 
-def trajectory(data: LogData, out: Path, fmt: str = "png") -> Path:
-    """Camera trajectory in 3-D: optical centre '*', a line along the view direction per move."""
-    fig = plt.figure(figsize=FIGSIZE)
-    ax = fig.add_subplot(projection="3d")
+def _draw_run(ax, data: LogData, colour: str = "k", label: str | None = None,
+              view: str = "tab:red", landmarks: bool = True) -> None:
+    """One run into a 3-D axes: landmarks, the optical centre '*' and a short line along the
+    view at each move (the paper's Figure 3), start and target marked."""
     poses = [m.cam2world for m in data.moves if m.cam2world is not None]
-    if poses:
-        centres = np.array([p[:3, 3] for p in poses])
-        scale = 0.08 * max(float(np.ptp(centres, axis=0).max()), 1e-9)
+    if landmarks:
         for lm in data.landmarks:
             loop = np.vstack([lm, lm[:1]])
-            ax.plot(loop[:, 0], loop[:, 1], loop[:, 2], color="tab:blue")
-        ax.plot(centres[:, 0], centres[:, 1], centres[:, 2], color="0.6", lw=0.8)
-        ax.scatter(centres[:, 0], centres[:, 1], centres[:, 2], marker="*", s=12, color="k")
-        for p in poses:
-            end = p[:3, 3] + scale * p[:3, 2]
-            ax.plot(*np.column_stack([p[:3, 3], end]), color="tab:red", lw=0.6)
-        ax.scatter(*centres[0], marker="s", s=50, color="tab:green", label="start")
-        target = next((m.target2world for m in data.moves if m.target2world is not None), None)
-        if target is not None:
-            ax.scatter(*target[:3, 3], marker="o", s=60, facecolors="none", edgecolors="k",
-                       label="target")
-        # the arm as a stick drawing at target, start and final configurations (Fig. 4a-c)
-        if data.links:
-            first, last = min(data.links), max(data.links)
-            for key, colour, label in ((first, "tab:green", "arm at start"),
-                                       (last, "tab:red", "arm at final")):
-                pts = data.links[key]
-                ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color=colour, lw=2, ms=3,
-                        label=label)
-            if data.target_links is not None:
-                pts = data.target_links
-                ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--o", color="k", lw=1.5, ms=3,
-                        label="arm at target")
-            for m in data.moves[1::max(len(data.moves) // 12, 1)]:
-                if m.cam2world is not None:
-                    ax.text(*m.cam2world[:3, 3], str(m.move), fontsize=6)
-        ax.legend(loc="upper left")
+            ax.plot(loop[:, 0], loop[:, 1], loop[:, 2], color="tab:blue", lw=1.5)
+    if not poses:
+        return
+    centres = np.array([p[:3, 3] for p in poses])
+    extent = np.ptp(np.vstack([centres] + list(data.landmarks)), axis=0).max()
+    scale = 0.08 * max(float(extent), 1e-9)
+    ax.plot(centres[:, 0], centres[:, 1], centres[:, 2], color=colour, lw=0.6, alpha=0.5)
+    ax.scatter(centres[:, 0], centres[:, 1], centres[:, 2], marker="*", s=14, color=colour,
+               label=label or "optical centre")
+    ends = centres + scale * np.array([p[:3, 2] for p in poses])
+    for c, e in zip(centres, ends, strict=True):
+        ax.plot(*np.column_stack([c, e]), color=view, lw=0.6)
+    ax.scatter(*centres[0], marker="s", s=50, color="tab:green",
+               label="start" if landmarks else None)
+    target = next((m.target2world for m in data.moves if m.target2world is not None), None)
+    if target is not None and landmarks:
+        ax.scatter(*target[:3, 3], marker="o", s=70, facecolors="none", edgecolors="k",
+                   label="target")
+
+
+def _finish_3d(ax, title: str) -> None:
+    """Equal scales on a cube: the limits are widened to the same range on every axis (a
+    plain ``set_aspect('equal')`` shrinks the box to a sliver when one axis dominates)."""
+    from matplotlib.ticker import MaxNLocator
+
+    lims = np.array([ax.get_xlim3d(), ax.get_ylim3d(), ax.get_zlim3d()])
+    centre, half = lims.mean(axis=1), 0.5 * float(np.ptp(lims, axis=1).max())
+    ax.set_xlim3d(centre[0] - half, centre[0] + half)
+    ax.set_ylim3d(centre[1] - half, centre[1] + half)
+    ax.set_zlim3d(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(5))
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
-    ax.set_aspect("equal")
-    ax.set_title("camera trajectory")
+    ax.view_init(elev=20, azim=-60)
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
+    ax.set_title(title)
+
+
+def trajectory(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """Camera trajectory in 3-D with equal axis scales: the optical centre '*' and a line
+    along the view direction at each move, the landmarks, start and target (Fig. 3)."""
+    fig = plt.figure(figsize=FIGSIZE)
+    ax = fig.add_subplot(projection="3d")
+    _draw_run(ax, data)
+    # the arm as a stick drawing at target, start and final configurations (Fig. 4a-c)
+    if data.links:
+        first, last = min(data.links), max(data.links)
+        for key, colour, label in ((first, "tab:green", "arm at start"),
+                                   (last, "tab:red", "arm at final")):
+            pts = data.links[key]
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color=colour, lw=2, ms=3,
+                    label=label)
+        if data.target_links is not None:
+            pts = data.target_links
+            ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--o", color="k", lw=1.5, ms=3,
+                    label="arm at target")
+        for m in data.moves[1::max(len(data.moves) // 12, 1)]:
+            if m.cam2world is not None:
+                ax.text(*m.cam2world[:3, 3], str(m.move), fontsize=6)
+    _finish_3d(ax, "camera trajectory")
     return _save(fig, out, "trajectory", fmt)
+
+
+RUN_COLOURS = ("k", "tab:purple", "tab:orange", "tab:cyan", "tab:olive", "tab:brown")
+
+
+def trajectories(runs: list[tuple[str, LogData]], out: Path, fmt: str = "png") -> Path:
+    """Several runs' trajectories in one figure (Figure 3's without and with fixation)."""
+    fig = plt.figure(figsize=FIGSIZE)
+    ax = fig.add_subplot(projection="3d")
+    for i, (name, data) in enumerate(runs):
+        colour = RUN_COLOURS[i % len(RUN_COLOURS)]
+        _draw_run(ax, data, colour, name, view=colour, landmarks=i == 0)
+    _finish_3d(ax, "camera trajectories")
+    return _save(fig, out, "trajectories", fmt)
+
+
+def errors(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """Position and orientation error against moves (the paper's Figure 4e), from the
+    ground truth the log records for evaluation."""
+    from uvs.geometry import position_error, rotation_angle_deg
+
+    rows = [(m.move, position_error(m.cam2world, m.target2world),
+             rotation_angle_deg(m.cam2world, m.target2world)) for m in data.moves
+            if m.cam2world is not None and m.target2world is not None]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=FIGSIZE, sharex=True)
+    if rows:
+        arr = np.array(rows)
+        top.semilogy(arr[:, 0], np.maximum(arr[:, 1], 1e-12), color="k", lw=1)
+        bottom.semilogy(arr[:, 0], np.maximum(arr[:, 2], 1e-12), color="k", lw=1)
+    top.set_ylabel("position error")
+    bottom.set_ylabel("orientation error (deg)")
+    bottom.set_xlabel("move")
+    top.set_title("error against moves")
+    for ax in (top, bottom):
+        ax.grid(True, which="major", lw=0.3)
+    return _save(fig, out, "errors", fmt)
 
 
 def omega(data: LogData, out: Path, fmt: str = "png") -> Path:
@@ -157,7 +230,7 @@ def joint_errors(data: LogData, out: Path, fmt: str = "png") -> Path:
 
 
 def replay_figures(data: LogData, out: Path, fmt: str = "png") -> list[Path]:
-    figures = [trajectory, omega, contours, step_limits]
+    figures = [trajectory, errors, omega, contours, step_limits]
     if any(m.joints is not None for m in data.moves):
         figures.append(joint_errors)
     return [f(data, out, fmt) for f in figures]

@@ -161,7 +161,7 @@ class _Moves:
     def add(self, channel: Any, message: Any) -> None:
         out, topic = self.out, channel.topic
         out.counts[topic] = out.counts.get(topic, 0) + 1
-        if topic == SCENE_TOPIC:
+        if topic == SCENE_TOPIC and channel.message_encoding == "protobuf":
             out.landmarks += scene_polygons(message.data)
             return
         if channel.message_encoding == "protobuf":
@@ -174,7 +174,11 @@ class _Moves:
                 self._at(message.sequence)["image"] = arr
             return
         payload = json.loads(message.data)
-        if topic == "/camera/target_points":
+        if topic == SCENE_TOPIC:  # earlier logs wrote the scene as JSON
+            for ent in payload["entities"]:
+                out.landmarks += [np.array([[p["x"], p["y"], p["z"]] for p in line["points"]],
+                                           float) for line in ent["lines"]]
+        elif topic == "/camera/target_points":
             out.target_points = [np.array(p, float) for p in payload["points"]]
         elif topic == "/log":
             out.logs.append(str(payload["message"]))
