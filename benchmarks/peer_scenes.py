@@ -13,8 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from uvs.bench import with_method
-from uvs.ibvs import run_baseline
+from uvs.bench import run_baseline, with_method
 from uvs.run import run_spec
 from uvs.spec import load_spec, with_appearance
 

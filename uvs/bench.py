@@ -7,6 +7,7 @@ any executor (a loop, local processes, a Dask cluster) gives identical results.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -14,11 +15,31 @@ import numpy as np
 from uvs.camera import depths, project
 from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
+from uvs.ibvs import Gain
 from uvs.run import Run, run_spec
 from uvs.spec import Spec
 
 METHODS = ("perturbation", "calibration", "broyden", "ibvs")
 MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is declared empty
+
+
+def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain | None = None,
+                 on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None):
+    """CALIBRATED BASELINE on a uvs scene: ``spec`` run with ``servo.method: ibvs`` (see
+    :mod:`uvs.ibvs_servo`) from ``start2world``; ``gain`` overrides ``servo.ibvs``'s. Returns a
+    :class:`~uvs.run.RunResult`; ``on_pose(cam2world, target2world)`` after every step."""
+    servo = {"method": "ibvs"}
+    if gain is not None:
+        servo["ibvs"] = spec.servo.ibvs.model_copy(update={"gain": gain.value,
+                                                            "adaptive": gain.adaptive})
+    spec = spec.model_copy(update={"servo": spec.servo.model_copy(update=servo)})
+    run = Run(spec, render=False, start2world=start2world, pixel_noise=noise)
+    for move in run.moves():
+        if on_pose is not None and move.move > 0:
+            assert move.cam2world is not None and move.target2world is not None
+            on_pose(move.cam2world, move.target2world)
+    assert run.result is not None
+    return run.result
 
 
 def random_starts(spec: Spec, count: int, box: float | None = None, aim: float | None = None,
@@ -89,11 +110,19 @@ class Trial:
     steady_position_error: float = float("nan")  # moving targets: median over the last moves
     steady_orientation_error: float = float("nan")
     appearance: str = "affine"  # the uncalibrated methods' omega; ibvs uses image points
+    sweep: tuple[tuple[str, str], ...] = ()  # (spec key, value) of a --sweep variant
 
     def row(self) -> dict:
         d = asdict(self)
         d["success"] = int(self.success)
+        del d["sweep"]
+        d.update(dict(self.sweep))
         return d
+
+    @property
+    def variant(self) -> str:
+        """The --sweep values as one label ('' without sweeps)."""
+        return ", ".join(f"{k}={v}" for k, v in self.sweep)
 
 
 @dataclass(frozen=True)
@@ -106,6 +135,7 @@ class Job:
     position_tol: float = 0.01
     moving: bool = False
     log_dir: str = ""  # write this run's MCAP log here (uncalibrated methods)
+    sweep: tuple[tuple[str, str], ...] = ()
 
 
 def with_method(spec: Spec, method: str, **servo) -> Spec:
@@ -127,15 +157,16 @@ def run_job(job: Job) -> Trial:
     if job.moving:
         return _moving(spec, job, start)
     if job.method == "ibvs":
-        from uvs.ibvs import run_baseline
-
         result = run_baseline(spec, start, job.noise)
     elif job.log_dir:
         from pathlib import Path
 
         from uvs.session import logged_run
 
-        path = Path(job.log_dir) / f"{job.method}-noise{job.noise:g}-start{job.start:03d}.mcap"
+        tag = "".join(f"-{k.split('.')[-1]}{v}" for k, v in job.sweep)
+        tag = "".join(c if c.isalnum() or c in "-_.," else "_" for c in tag)
+        path = Path(job.log_dir) / (f"{job.method}{tag}-noise{job.noise:g}-start"
+                                    f"{job.start:03d}.mcap")
         result = logged_run(with_method(spec, job.method), spec.model_dump_json(), path,
                             start2world=start, pixel_noise=job.noise)
     else:
@@ -144,7 +175,7 @@ def run_job(job: Job) -> Trial:
     return Trial(job.method, job.noise, job.start, result.outcome.status,
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error,
-                 appearance=_appearance(spec, job.method))
+                 appearance=_appearance(spec, job.method), sweep=job.sweep)
 
 
 def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
@@ -155,8 +186,6 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
              "divergence": spec.servo.divergence.model_copy(update={"cycles": 10**6})}
     errors: list[tuple[float, float]] = []
     if job.method == "ibvs":
-        from uvs.ibvs import run_baseline
-
         result = run_baseline(spec.model_copy(update={"servo": spec.servo.model_copy(
             update=servo)}), start, job.noise, on_pose=lambda c, t: errors.append(
                 (position_error(c, t), rotation_angle_deg(c, t))))
@@ -174,7 +203,7 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
                  bool(result.outcome.status in ("max_moves", "converged")),
                  result.outcome.moves, result.path_ratio, result.position_error,
                  result.orientation_error, float(np.median(tail[:, 0])),
-                 float(np.median(tail[:, 1])), _appearance(spec, job.method))
+                 float(np.median(tail[:, 1])), _appearance(spec, job.method), job.sweep)
 
 
 def _appearance(spec: Spec, method: str) -> str:
@@ -182,11 +211,12 @@ def _appearance(spec: Spec, method: str) -> str:
 
 
 def make_jobs(spec: Spec, methods: list[str], noises: list[float], starts: int,
-              moving: bool = False, log_dir: str = "") -> list[Job]:
+              moving: bool = False, log_dir: str = "",
+              sweep: tuple[tuple[str, str], ...] = ()) -> list[Job]:
     poses = random_starts(spec, starts, rng=spec.seed)
     payload = spec.model_dump_json()
     return [Job(payload, m, n, i, tuple(map(tuple, p)), 0.01 if n == 0 else 0.02, moving,
-                log_dir) for n in noises for m in methods for i, p in enumerate(poses)]
+                log_dir, sweep) for n in noises for m in methods for i, p in enumerate(poses)]
 
 
 def summarise(trials: list[Trial]) -> dict[str, float]:

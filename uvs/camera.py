@@ -17,6 +17,11 @@ class Intrinsics:
     height: int
     focal_length: float
     projection: str = "perspective"  # perspective | weak_perspective
+    distortion: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)  # OpenCV k1, k2, p1, p2, k3
+
+    @property
+    def distorted(self) -> bool:
+        return any(self.distortion)
 
     @property
     def principal_point(self) -> np.ndarray:
@@ -49,8 +54,31 @@ def project_camera(pc: np.ndarray, intrinsics: Intrinsics,
     else:
         z = pc[:, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        uv = intrinsics.focal_length * pc[:, :2] / z[:, None]
-    return uv + intrinsics.principal_point
+        if not intrinsics.distorted:
+            return intrinsics.focal_length * pc[:, :2] / z[:, None] + intrinsics.principal_point
+        xy = distort(pc[:, :2] / z[:, None], intrinsics.distortion)
+    return intrinsics.focal_length * xy + intrinsics.principal_point
+
+
+def distort(xy: np.ndarray, coefficients: tuple[float, ...]) -> np.ndarray:
+    """OpenCV's radial-tangential model on (N, 2) normalised image coordinates."""
+    k1, k2, p1, p2, k3 = coefficients
+    x, y = xy[:, 0], xy[:, 1]
+    r2 = x * x + y * y
+    radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    return np.column_stack([x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
+                            y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y])
+
+
+def radial_fold(coefficients: tuple[float, ...], r_max: float) -> float | None:
+    """The smallest normalised radius in (0, r_max] where the radial distortion stops
+    increasing with the radius (the image folds over), or None."""
+    k1, k2, _p1, _p2, k3 = coefficients
+    r = np.linspace(0.0, r_max, 2001)[1:]
+    r2 = r * r
+    slope = 1.0 + 3 * k1 * r2 + 5 * k2 * r2 ** 2 + 7 * k3 * r2 ** 3
+    bad = np.flatnonzero(slope <= 0)
+    return float(r[bad[0]]) if bad.size else None
 
 
 def depths(points_world: np.ndarray, cam2world: np.ndarray) -> np.ndarray:

@@ -195,7 +195,10 @@ def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, po
             if server is not None:
                 server.close()
     click.echo(f"{loaded.name}: {loaded.servo.method}"
-               + (" (projective appearance)" if loaded.appearance == "projective" else ""))
+               + (" (CALIBRATED baseline: told the focal length and depths)"
+                  if loaded.servo.method == "ibvs" else "")
+               + (" (projective appearance)" if loaded.appearance == "projective"
+                  and loaded.servo.method != "ibvs" else ""))
     click.echo(result.summary())
     if path is not None:
         click.echo(f"log: {path}")
@@ -289,7 +292,8 @@ def _replay_one(log: str, out_dir: str | None, fmt: str, verify: bool,
                    f"{len(data.moves)} moves from the intact parts", err=True)
     res = data.result
     click.echo(f"spec: {data.run.get('spec_name', '?')}  method: {data.method or '?'}  "
-               f"appearance: {data.run.get('appearance', 'affine')}")
+               + ("(CALIBRATED baseline)" if data.method == "ibvs" else
+                  f"appearance: {data.run.get('appearance', 'affine')}"))
     click.echo(f"status: {res.get('status', 'unknown (no result recorded)')}"
                + (f" ({res['reason']})" if "reason" in res else ""))
     moves = sum(1 for m in data.moves if m.move > 0)
@@ -421,6 +425,10 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
 @click.option("--appearance", type=click.Choice(["affine", "projective"]), default=None,
               help="Override the spec's appearance (6 affine or 8 projective parameters per "
                    "landmark) for the uncalibrated methods.")
+@click.option("--sweep", "sweeps", multiple=True, metavar="KEY=V1;V2;...",
+              help="Run every value of a spec key (dotted path, YAML flow values), e.g. "
+                   "\"robot.mount_rotation=[0,0,0];[15,0,0]\"; repeat for a grid of "
+                   "combinations. --noise stays a shorthand for camera.pixel_noise.")
 @click.option("--jobs", type=click.IntRange(1, 256), default=1, show_default=True,
               help="Local processes.")
 @click.option("--scheduler", default=None,
@@ -431,8 +439,8 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
 @click.option("--logs", is_flag=True,
               help="Also write every run's MCAP log to <out>/logs (uncalibrated methods).")
 def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
-          appearance: str | None, jobs: int, scheduler: str | None, out_dir: str | None,
-          logs: bool) -> None:
+          appearance: str | None, sweeps: tuple[str, ...], jobs: int, scheduler: str | None,
+          out_dir: str | None, logs: bool) -> None:
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
     from uvs.bench import METHODS, make_jobs
     from uvs.executors import run_jobs
@@ -461,8 +469,17 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     out = check_folder("--out" if out_dir else "log.dir", out_dir or
                        Path(loaded.log.dir) / f"bench-{loaded.name}")
     log_dir = str((out / "logs").resolve()) if logs and not moving else ""
+    from uvs.variants import parse_sweep, variants
+
+    combos = variants(loaded, [parse_sweep(text) for text in sweeps]) if sweeps \
+        else [((), loaded)]
+    if len(combos) * len(names) * len(levels) * starts > 1_000_000:
+        raise BadInput(f"--sweep: {len(combos)} variants x {len(names)} methods x "
+                       f"{len(levels)} noise levels x {starts} starts is over a million runs")
     _terminate_as_interrupt()
-    work = make_jobs(loaded, names, list(levels), starts, moving, log_dir)
+    work = [job for labels, variant in combos
+            for job in make_jobs(variant, names, list(levels), starts, moving, log_dir,
+                                 labels)]
     with click.progressbar(length=len(work), label="bench", file=sys.stderr,
                            hidden=not sys.stderr.isatty()) as bar:
         trials = run_jobs(work, jobs=jobs, scheduler=scheduler, progress=bar.update)

@@ -24,7 +24,15 @@ _METADATA = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": Non
              "png": {"Software": None}}
 
 
-def _save(fig, out: Path, name: str, fmt: str) -> Path:
+def _note(data: LogData) -> str:
+    """Every figure of the calibrated baseline says so."""
+    return "CALIBRATED baseline (ibvs: told the focal length and depths)" \
+        if data.method == "ibvs" else ""
+
+
+def _save(fig, out: Path, name: str, fmt: str, note: str = "") -> Path:
+    if note:
+        fig.text(0.01, 0.01, note, fontsize=8, color="tab:red")
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.{fmt}"
     fig.savefig(path, dpi=DPI, format=fmt, metadata=_METADATA.get(fmt),
@@ -104,7 +112,7 @@ def trajectory(data: LogData, out: Path, fmt: str = "png") -> Path:
             if m.cam2world is not None:
                 ax.text(*m.cam2world[:3, 3], str(m.move), fontsize=6)
     _finish_3d(ax, "camera trajectory")
-    return _save(fig, out, "trajectory", fmt)
+    return _save(fig, out, "trajectory", fmt, _note(data))
 
 
 RUN_COLOURS = ("k", "tab:purple", "tab:orange", "tab:cyan", "tab:olive", "tab:brown")
@@ -140,7 +148,7 @@ def errors(data: LogData, out: Path, fmt: str = "png") -> Path:
     top.set_title("error against moves")
     for ax in (top, bottom):
         ax.grid(True, which="major", lw=0.3)
-    return _save(fig, out, "errors", fmt)
+    return _save(fig, out, "errors", fmt, _note(data))
 
 
 def omega(data: LogData, out: Path, fmt: str = "png") -> Path:
@@ -156,7 +164,7 @@ def omega(data: LogData, out: Path, fmt: str = "png") -> Path:
     ax.set_xlabel("move")
     ax.set_ylabel("appearance parameter")
     ax.set_title("omega against moves")
-    return _save(fig, out, "omega", fmt)
+    return _save(fig, out, "omega", fmt, _note(data))
 
 
 def _contours(image: np.ndarray) -> list[np.ndarray]:
@@ -186,7 +194,7 @@ def contours(data: LogData, out: Path, fmt: str = "png") -> Path:
     ax.set_aspect("equal")
     ax.legend()
     ax.set_title("landmark contours")
-    return _save(fig, out, "contours", fmt)
+    return _save(fig, out, "contours", fmt, _note(data))
 
 
 def step_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
@@ -210,7 +218,7 @@ def step_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
     bottom.set_ylabel("largest |command|")
     bottom.set_xlabel("move")
     top.set_title("step limits and deliberate moves")
-    return _save(fig, out, "step_limits", fmt)
+    return _save(fig, out, "step_limits", fmt, _note(data))
 
 
 def joint_errors(data: LogData, out: Path, fmt: str = "png") -> Path:
@@ -226,7 +234,7 @@ def joint_errors(data: LogData, out: Path, fmt: str = "png") -> Path:
     ax.set_xlabel("move")
     ax.set_ylabel("target - joint angle (deg)")
     ax.set_title("joint angle errors")
-    return _save(fig, out, "joint_errors", fmt)
+    return _save(fig, out, "joint_errors", fmt, _note(data))
 
 
 def replay_figures(data: LogData, out: Path, fmt: str = "png") -> list[Path]:

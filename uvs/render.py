@@ -43,9 +43,13 @@ def image_polygon(landmark: Landmark, cam2world: np.ndarray,
     clipped = pc if pc[:, 2].min() >= near else clip_polygon(pc, np.array([0.0, 0.0, 1.0]), near)
     if len(clipped) < 3:
         return np.zeros((0, 2))
+    noise = rng.normal(0.0, jitter, (len(clipped), 2)) if jitter > 0 and rng is not None \
+        else None
+    if intrinsics.distorted:  # straight edges curve: project points along each edge
+        clipped, noise = _subdivide(clipped, noise)
     uv = project_camera(clipped, intrinsics, ref)
-    if jitter > 0 and rng is not None:
-        uv = uv + rng.normal(0.0, jitter, uv.shape)
+    if noise is not None:
+        uv = uv + noise
     # Clip to a generous box around the image so that fixed-point coordinates cannot overflow.
     margin = 4.0 * max(intrinsics.width, intrinsics.height)
     lo, hi = -margin, margin + max(intrinsics.width, intrinsics.height)
@@ -57,6 +61,21 @@ def image_polygon(landmark: Landmark, cam2world: np.ndarray,
             n[axis] = sign
             uv = clip_polygon(uv, n, bound)
     return uv if len(uv) >= 3 else np.zeros((0, 2))
+
+
+EDGE_STEPS = 24  # points per polygon edge under lens distortion
+
+
+def _subdivide(poly: np.ndarray, noise: np.ndarray | None
+               ) -> tuple[np.ndarray, np.ndarray | None]:
+    """Each edge as EDGE_STEPS points; vertex jitter interpolated along the edges."""
+    t = np.arange(EDGE_STEPS)[:, None] / EDGE_STEPS
+    nxt = np.roll(poly, -1, axis=0)
+    pts = (poly[:, None, :] * (1 - t) + nxt[:, None, :] * t).reshape(-1, poly.shape[1])
+    if noise is None:
+        return pts, None
+    n_next = np.roll(noise, -1, axis=0)
+    return pts, (noise[:, None, :] * (1 - t) + n_next[:, None, :] * t).reshape(-1, 2)
 
 
 def render(landmarks: Sequence[Landmark], cam2world: np.ndarray,

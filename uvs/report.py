@@ -14,27 +14,31 @@ COLUMNS = ("method", "appearance", "noise", "start", "status", "success", "moves
 
 
 def groups(trials: list[Trial]) -> dict[tuple[str, float], list[Trial]]:
+    """Trials by (method, noise); with --sweep the method name carries the variant."""
     out: dict[tuple[str, float], list[Trial]] = defaultdict(list)
     for t in trials:
-        out[(t.method, t.noise)].append(t)
+        out[(t.method + (f" [{t.variant}]" if t.sweep else ""), t.noise)].append(t)
     return dict(out)
 
 
 def method_label(method: str, trials: list[Trial]) -> str:
     """The method as tables and plots name it: ibvs is calibrated, and projective appearance
     is said (affine, the paper's, is the default)."""
-    if method == "ibvs":
-        return "ibvs (calibrated)"
+    if method.startswith("ibvs"):
+        return method.replace("ibvs", "ibvs (calibrated)", 1)
     kinds = {t.appearance for t in trials}
     return method + (" (projective)" if kinds == {"projective"} else "")
 
 
 def write_csv(trials: list[Trial], path: Path) -> None:
+    """One row per run; with --sweep one column per swept key, after appearance."""
+    keys = list(dict.fromkeys(k for t in trials for k, _v in t.sweep))
+    columns = list(COLUMNS[:2]) + keys + list(COLUMNS[2:])
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+        writer = csv.DictWriter(fh, fieldnames=columns)
         writer.writeheader()
-        for t in sorted(trials, key=lambda t: (t.noise, t.method, t.start)):
-            writer.writerow({k: v for k, v in t.row().items() if k in COLUMNS})
+        for t in sorted(trials, key=lambda t: (t.sweep, t.noise, t.method, t.start)):
+            writer.writerow({k: v for k, v in t.row().items() if k in columns})
 
 
 def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> str:
@@ -44,8 +48,8 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> 
     if moving:
         head += ["steady pos. err", "steady ori. err (deg)"]
     rows = []
-    for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (kv[0][1],
-                                                                              kv[0][0])):
+    for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (
+            kv[1][0].sweep, kv[0][1], kv[0][0])):
         s = summarise(ts)
         row = [method_label(method, ts), f"{noise:g}",
                str(s["runs"]), f"{100 * s['success']:.0f}%", f"{s['median_moves']:.0f}",

@@ -8,8 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.geometry import motion, position_error, rotation_angle_deg, transform
+from uvs.geometry import euler_to_matrix, motion, position_error, rotation_angle_deg, transform
+from uvs.ibvs_servo import IbvsController, beliefs_of
 from uvs.records import Move, Outcome
+from uvs.robots.actuation import Actuation
 from uvs.robots.free_flyer import FreeFlyer
 from uvs.robots.scorbot import ScorbotER7
 from uvs.servo import Controller
@@ -75,27 +77,39 @@ class Run:
             joints = spec.joints("start") if start_joints is None else start_joints
             assert joints is not None
             self.robot = ScorbotER7(joints, spec.robot.control, spec.robot.flange2camera())
+            self.actuation = actuation_of(spec, self.robot.actuators.count)
         else:
             self.robot = FreeFlyer(spec.cam2world("start") if start2world is None
-                                   else start2world)
+                                   else start2world, mount_matrix(spec))
+        self.actuation = actuation_of(spec, self.robot.actuators.count)
         self.start2world = self.robot.cam2world.copy()
-        self.scene = make_scene(spec, pixel_noise=pixel_noise)
+        self.scene = make_scene(spec, pixel_noise=pixel_noise,
+                                features="points" if spec.servo.method == "ibvs" else None)
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
             if spec.servo.fixation_mode == "computed" else None
         self.world_motion = world_motion(spec, self.scene)
-        self.controller = Controller(
-            measure=lambda: self.scene.measure(self.robot.cam2world),
-            actuate=self._actuate,
-            actuators=self.robot.actuators, config=spec.servo_config(),
-            calibrated_camera=calibrated, layout=spec.layout())
+        self.controller: Controller | IbvsController
+        if spec.servo.method == "ibvs":  # CALIBRATED BASELINE
+            self.controller = IbvsController(
+                measure=lambda: self.scene.measure(self.robot.cam2world),
+                actuate=self._actuate, count=self.robot.actuators.count,
+                beliefs=beliefs_of(spec, self.scene, self.robot, self.target2world),
+                desired_px=self.scene.target_points, tolerance=spec.servo.tolerance,
+                max_moves=spec.servo.max_moves)
+        else:
+            self.controller = Controller(
+                measure=lambda: self.scene.measure(self.robot.cam2world),
+                actuate=self._actuate,
+                actuators=self.robot.actuators, config=spec.servo_config(),
+                calibrated_camera=calibrated, layout=spec.layout())
         self.path_length = 0.0
         self.result: RunResult | None = None
 
     def _actuate(self, command: np.ndarray) -> object:
         """The robot moves; with a moving target the landmarks (and the target pose, which is
         defined relative to them) move on by one move's worth."""
-        out = self.robot.actuate(command)
+        out = self.robot.actuate(self.actuation.execute(command))
         if self.world_motion is not None:
             self.scene.move_landmarks(self.world_motion)
             self.target2world = self.world_motion @ self.target2world
@@ -138,6 +152,17 @@ class Run:
                          rotation_angle_deg(self.robot.cam2world, self.target2world),
                          position_error(self.start2world, self.target2world),
                          self.path_length)
+
+
+def mount_matrix(spec: Spec) -> np.ndarray:
+    """The free flyer's actuator axes in its camera frame (``robot.mount_rotation``)."""
+    return euler_to_matrix(spec.robot.mount_rotation)
+
+
+def actuation_of(spec: Spec, count: int) -> Actuation:
+    """The robot's execution errors (``robot.actuation``), seeded apart from pixel noise."""
+    a = spec.robot.actuation
+    return Actuation(count, a.scale_error, a.noise, a.backlash, rng=[spec.seed, 0xAC7])
 
 
 def make_scene(spec: Spec, pixel_noise: float | None = None, projection: str | None = None,

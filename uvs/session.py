@@ -82,7 +82,9 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
     """
     run = Run(spec, render=True, **run_options)
     meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
-            "method": spec.servo.method, "appearance": spec.appearance,
+            "method": spec.servo.method,
+            "calibrated": "true: the CALIBRATED baseline" if spec.servo.method == "ibvs"
+            else "false", "appearance": spec.appearance,
             "robot": spec.robot.model,
             "command_line": command_line,
             "wall_clock_start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}

@@ -44,7 +44,7 @@ class Scene:
         # Unbounded field of view for contours: a canvas padded by half the image on each side
         self.pad = 0 if bounded or features != "contours" else w // 2
         self.canvas = Intrinsics(w + 2 * self.pad, h + 2 * self.pad, intrinsics.focal_length,
-                                 intrinsics.projection)
+                                 intrinsics.projection, intrinsics.distortion)
         if features == "contours":
             self.target_image = self.camera_image(target2world)
             inset = (self.pad, self.pad, self.pad + w, self.pad + h)

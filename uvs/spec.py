@@ -41,6 +41,9 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
+Coefficient = Annotated[float, Field(ge=-10, le=10)]
+
+
 class CameraSpec(Strict):
     resolution: tuple[Annotated[int, Field(ge=16, le=4096)],
                       Annotated[int, Field(ge=16, le=4096)]] = (640, 480)
@@ -50,6 +53,22 @@ class CameraSpec(Strict):
     pixel_noise: Annotated[float, Field(ge=0, le=100)] = 0.0  # px, standard deviation
     blur: Annotated[float, Field(ge=0, le=20)] = 0.0  # px, Gaussian sigma
     grey_noise: Annotated[float, Field(ge=0, le=255)] = 0.0  # grey levels, standard deviation
+    distortion: tuple[Coefficient, Coefficient, Coefficient, Coefficient, Coefficient] = \
+        (0.0, 0.0, 0.0, 0.0, 0.0)  # OpenCV k1, k2, p1, p2, k3 (the truth: never told the servo)
+
+    @model_validator(mode="after")
+    def _no_fold(self) -> CameraSpec:
+        from uvs.camera import radial_fold
+
+        w, h = self.resolution
+        r_max = 0.5 * float(np.hypot(w, h)) / self.focal_length
+        fold = radial_fold(self.distortion, r_max)
+        if fold is not None:
+            px = fold * self.focal_length
+            raise ValueError(f"distortion: the radial factor folds over {px:.0f} px from the "
+                             f"centre, inside the image's half diagonal "
+                             f"({r_max * self.focal_length:.0f} px)")
+        return self
 
 
 class LandmarkSpec(Strict):
@@ -90,10 +109,38 @@ class MountSpec(Strict):
     rotation: Rot3 = (0.0, 0.0, 90.0)  # extrinsic XYZ degrees: image y points down at zero
 
 
+Fraction = Annotated[float, Field(ge=-0.9, le=10)]
+DeadBand = Annotated[float, Field(ge=0, le=1e3)]
+
+
+class ActuationSpec(Strict):
+    """How the robot executes a command (the truth, never told the servo): per actuator a
+    scale error, Gaussian noise proportional to the command, backlash on direction changes."""
+
+    scale_error: list[Fraction] | None = None  # one fraction per actuator: executed (1 + e) x
+    noise: Annotated[float, Field(ge=0, le=1)] = 0.0  # std, fraction of each command's size
+    backlash: list[DeadBand] | None = None  # one dead band per actuator, in its units
+
+
 class RobotSpec(Strict):
     model: Literal["free_flyer", "scorbot_er7"] = "free_flyer"
     control: Literal["joint", "cartesian"] = "joint"
     camera_mount: MountSpec = MountSpec()
+    mount_rotation: Rot3 = (0.0, 0.0, 0.0)  # free flyer: actuator frame -> camera frame (deg)
+    actuation: ActuationSpec = ActuationSpec()
+
+    @model_validator(mode="after")
+    def _per_actuator(self) -> RobotSpec:
+        count = 6 if self.model == "free_flyer" else 5
+        for key in ("scale_error", "backlash"):
+            values = getattr(self.actuation, key)
+            if values is not None and len(values) != count:
+                raise ValueError(f"actuation.{key}: one value per actuator ({count} for "
+                                 f"{self.model}), got {len(values)}")
+        if self.model != "free_flyer" and any(self.mount_rotation):
+            raise ValueError("mount_rotation: for the free flyer (the arm's camera is placed "
+                             "by camera_mount)")
+        return self
 
     def flange2camera(self) -> np.ndarray:
         m = self.camera_mount
@@ -167,8 +214,26 @@ class DivergenceSpec(Strict):
     factor: Annotated[float, Field(gt=1, le=1e6)] = 20.0
 
 
+class IbvsSpec(Strict):
+    """CALIBRATED BASELINE (servo.method: ibvs): what it believes. null: the truth."""
+
+    focal_length: Annotated[float, Field(gt=0, le=1e5)] | None = None  # px
+    principal_point: tuple[Length, Length] | None = None  # px
+    depth: bool | Literal["target"] | Annotated[float, Field(gt=0, le=1e4)] = True
+    # true: every point's true depth; target: its depth in the target view; a number: all at it
+    gain: Annotated[float, Field(gt=0, le=2)] = 0.08
+    adaptive: bool = False  # ViSP's adaptive gain
+
+    @field_validator("depth")
+    @classmethod
+    def _depth(cls, v: Any) -> Any:
+        if v is False:
+            raise ValueError("depth: true (the truth), target, or a number")
+        return v
+
+
 class ServoSpec(Strict):
-    method: Literal["calibration", "perturbation", "broyden"] = "calibration"
+    method: Literal["calibration", "perturbation", "broyden", "ibvs"] = "calibration"
     perturbation: PerturbationSpec = PerturbationSpec()
     step_limit: StepLimitSpec = StepLimitSpec()
     tolerance: Annotated[float, Field(gt=0, le=1)] = 1e-3  # on |omega|, of order 1 at a start
@@ -184,6 +249,7 @@ class ServoSpec(Strict):
     excitation: Annotated[float, Field(ge=0, le=10)] = 0.3
     min_perturbation: Annotated[float, Field(ge=0, le=1)] = 0.0
     divergence: DivergenceSpec = DivergenceSpec()
+    ibvs: IbvsSpec = IbvsSpec()
 
 
 class LogSpec(Strict):
@@ -285,7 +351,8 @@ class Spec(Strict):
 
     def intrinsics(self) -> Intrinsics:
         w, h = self.camera.resolution
-        return Intrinsics(w, h, self.camera.focal_length, self.camera.projection)
+        return Intrinsics(w, h, self.camera.focal_length, self.camera.projection,
+                          tuple(self.camera.distortion))
 
     def servo_config(self) -> ServoConfig:
         s = self.servo
@@ -374,7 +441,11 @@ def _describe(err: dict[str, Any]) -> tuple[str, str]:
 
 def parse_spec(text: str, path: str = "<spec>") -> Spec:
     """Validate YAML text; raises :class:`SpecError` naming ``path``, the key and the problem."""
-    raw = load_yaml(text, path)
+    return spec_from_mapping(load_yaml(text, path), path)
+
+
+def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
+    """Validate a spec given as parsed YAML (a mapping); :class:`SpecError` as parse_spec."""
     if not isinstance(raw, dict):
         raise SpecError(path, "", "the spec must be a mapping of keys (name, landmarks, ...)")
     try:
@@ -387,6 +458,9 @@ def parse_spec(text: str, path: str = "<spec>") -> Spec:
         raise SpecError(path, key, problem) from None
     _check_visibility(spec, path)
     check_appearance(spec, path)
+    if spec.servo.method == "ibvs" and spec.robot.model != "free_flyer":
+        raise SpecError(path, "servo.method", "ibvs, the calibrated baseline, drives the free "
+                        "flyer only (it would need the arm's kinematic Jacobian)")
     return spec
 
 

@@ -24,12 +24,17 @@ class FreeFlyer:
 
     actuators = ACTUATORS
 
-    def __init__(self, cam2world: np.ndarray):
+    def __init__(self, cam2world: np.ndarray, mount: np.ndarray | None = None):
         self.cam2world = np.array(cam2world, float)
+        # the actuator frame's axes in the camera frame (a camera mounted at an unknown angle)
+        self.mount = None if mount is None or np.allclose(mount, np.eye(3)) else mount
 
     def actuate(self, command: np.ndarray) -> None:
         command = np.asarray(command, float)
-        self.cam2world = self.cam2world @ motion(command[:3], command[3:])
+        t, r = command[:3], command[3:]
+        if self.mount is not None:
+            t, r = self.mount @ t, self.mount @ r
+        self.cam2world = self.cam2world @ motion(t, r)
 
     @property
     def joints(self) -> None:
