@@ -41,7 +41,9 @@ def _describe(node: dict[str, Any]) -> tuple[str, str]:
         most = f", at most {node['maxItems']}" if "maxItems" in node else ""
         least = f"at least {node['minItems']}" if "minItems" in node else ""
         count = ", ".join(x for x in (least, most.lstrip(", ")) if x)
-        return f"list of {inner_kind}", (f"{count}; each {inner}" if inner else count)
+        if not inner:
+            return f"list of {inner_kind}", count
+        return f"list of {inner_kind}", (f"{count}; each {inner}" if count else f"each {inner}")
     if kind == "string":
         bits = []
         if "pattern" in node:
