@@ -2,7 +2,12 @@
 (``--projective``) of the homography refined by ECC alignment on random perspective warps.
 
     python benchmarks/contour_accuracy.py [--warps 1000] [--blur 1 --grey-noise 20]
-                                          [--projective]
+                                          [--projective] [--scene]
+
+``--scene``: the same affine warps rendered into camera-like images (a textured background
+plane, a light at 45 degrees, three distractors, exposure 20% brighter in the second view, and
+all of them together), the landmark found and tracked by ``uvs.tracking`` (a window, Otsu's
+threshold, moments weighted by local contrast); failures are regions it would not accept.
 
 Projective: the affine warp above composed with a perspective row of up to 0.002 / px about
 the shape's centre (up to about 15% of scale change across a shape of radius 80 px); the
@@ -116,6 +121,62 @@ def run_projective(preset: str, warps: int, blur: float, noise: float,
     return np.array(errors), times
 
 
+SCENES = {
+    "texture 0.3": dict(level=100.0, contrast=0.3),
+    "light 45 deg": dict(light=(np.array([0.0, -0.7071, -0.7071]), 0.3)),
+    "3 distractors": dict(distractors=3),
+    "exposure +20%": dict(gain=1.2),
+    "all together": dict(level=100.0, contrast=0.3, distractors=3, gain=1.2,
+                         light=(np.array([0.0, -0.7071, -0.7071]), 0.3)),
+}
+
+
+def run_scene(preset: str, warps: int, condition: dict, blur: float, noise: float,
+              rng) -> tuple[np.ndarray, list]:
+    from uvs.scene_render import Camera, Look
+    from uvs.tracking import TrackedContours
+
+    errors, times = [], []
+    look = Look(level=condition.get("level", 0.0), contrast=condition.get("contrast", 0.0),
+                light=condition.get("light"), distractors=condition.get("distractors", 0),
+                albedo=(1.0,), seed=int(rng.integers(1 << 30)))
+    for _ in range(warps):
+        radius = rng.uniform(40, 80)
+        base = preset_vertices(preset, 1.0)
+        base = base / np.linalg.norm(base, axis=1).max() * radius
+        a = random_warp(rng)
+        centre = np.array([320.0, 240.0]) + rng.uniform(-60, 60, 2)
+        src = base + centre
+        dst = base @ a.T + centre + rng.uniform(-30, 30, 2)
+        lm1 = Landmark((src - INTR.principal_point) / INTR.focal_length,
+                       transform(np.eye(3), [0.0, 0.0, 1.0]))
+        lm2 = Landmark((dst - INTR.principal_point) / INTR.focal_length,
+                       transform(np.eye(3), [0.0, 0.0, 1.0]))
+        camera = Camera(look, [lm1], np.eye(4), INTR)
+        im1 = degrade(camera.frame([lm1], np.eye(4), INTR, gain=1.0), blur, noise, rng)
+        im2 = degrade(camera.frame([lm2], np.eye(4), INTR, gain=condition.get("gain", 1.0)),
+                      blur, noise, rng)
+        t0 = time.perf_counter()
+        try:
+            tracker = TrackedContours(im1, camera.designations([lm1], np.eye(4), INTR), 640)
+        except ValueError:
+            errors.append(np.inf)
+            times.append(time.perf_counter() - t0)
+            continue
+        meas = tracker.measure(im2)
+        times.append(time.perf_counter() - t0)
+        if not meas:
+            errors.append(np.inf)
+            continue
+        from uvs.features import affine_from_invariants
+
+        est = affine_from_invariants(meas.omega, 640)
+        c1 = tracker.tracks[0].target.moments.centroid
+        mapped = (src - c1) @ est.matrix.T + c1 + est.translation
+        errors.append(float(np.linalg.norm(mapped - dst, axis=1).mean()))
+    return np.array(errors), times
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--warps", type=int, default=1000)
@@ -124,7 +185,24 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--projective", action="store_true",
                     help="perspective warps, homography by moments + ECC alignment")
+    ap.add_argument("--scene", action="store_true",
+                    help="camera-like images: background, light, distractors, exposure")
     args = ap.parse_args()
+    if args.scene:
+        rng = np.random.default_rng(args.seed)
+        print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
+        print(f"{'condition':15} {'preset':10} {'median px':>9} {'p95 px':>7} {'failed':>7} "
+              f"{'ms':>6}")
+        for name, condition in SCENES.items():
+            for preset in PRESETS:
+                err, times = run_scene(preset, args.warps, condition, args.blur,
+                                       args.grey_noise, rng)
+                finite = err[np.isfinite(err)]
+                print(f"{name:15} {preset:10} "
+                      f"{np.median(finite) if finite.size else np.nan:9.3f} "
+                      f"{np.percentile(finite, 95) if finite.size else np.nan:7.3f} "
+                      f"{np.mean(~np.isfinite(err)):7.1%} {1e3 * np.median(times):6.2f}")
+        return
     rng = np.random.default_rng(args.seed)
     print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
     print(f"{'preset':10} {'median px':>9} {'p95 px':>7} {'max px':>8} {'> 5 px':>7} "

@@ -73,6 +73,7 @@ class Move:
     points: tuple[np.ndarray, ...] = ()  # measured image points per landmark (features: points)
     target_joints: np.ndarray | None = None
     robot_note: str = ""  # what the robot controller did to the command (clipped, out of reach)
+    features_note: str = ""  # what the image features chose (thresholds, with a scene)
 
     @property
     def omega_norm(self) -> float:

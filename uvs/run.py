@@ -14,6 +14,7 @@ from uvs.records import Move, Outcome
 from uvs.robots.actuation import Actuation
 from uvs.robots.free_flyer import FreeFlyer
 from uvs.robots.scorbot import ScorbotER7
+from uvs.scene_render import Look
 from uvs.servo import Controller
 from uvs.sim import Scene
 from uvs.spec import Spec
@@ -143,7 +144,8 @@ class Run:
                                    target_joints=self.target_joints, image=image,
                                    points=self.controller.last.points,
                                    robot_note=clip.reason if clip is not None and clip.clipped
-                                   and move.move > 0 else "")
+                                   and move.move > 0 else "",
+                                   features_note=getattr(self.scene.contours, "note", ""))
 
     def _evaluate(self, outcome: Outcome | None) -> RunResult:
         assert outcome is not None
@@ -176,7 +178,23 @@ def make_scene(spec: Spec, pixel_noise: float | None = None, projection: str | N
                  pixel_noise=spec.camera.pixel_noise if pixel_noise is None else pixel_noise,
                  bounded=spec.camera.field_of_view == "bounded", rng=spec.seed,
                  features=features or spec.features, blur=spec.camera.blur,
-                 grey_noise=spec.camera.grey_noise, appearance=spec.appearance)
+                 grey_noise=spec.camera.grey_noise, appearance=spec.appearance,
+                 look=look_of(spec))
+
+
+def look_of(spec: Spec) -> Look | None:
+    """The spec's ``scene`` for the simulator (None: the plain black scene of the paper)."""
+    sc = spec.scene
+    if not sc.active:
+        return None
+    light = None
+    if sc.light is not None:
+        d = np.asarray(sc.light.direction, float)
+        light = (d / np.linalg.norm(d), sc.light.ambient)
+    b = sc.background
+    return Look(b.level, b.texture, b.scale, b.image, light,
+                tuple(lm.albedo for lm in spec.landmarks), sc.distractors, sc.exposure.drift,
+                sc.exposure.flicker, spec.seed)
 
 
 def world_motion(spec: Spec, scene: Scene) -> np.ndarray | None:

@@ -16,6 +16,8 @@ from uvs.landmarks import Landmark
 from uvs.projective import appearance_of
 from uvs.records import Measurement
 from uvs.render import degrade, render, render_view
+from uvs.scene_render import Camera, Look
+from uvs.tracking import TrackedContours
 
 
 class Scene:
@@ -25,7 +27,7 @@ class Scene:
                  target2world: np.ndarray, pixel_noise: float = 0.0,
                  bounded: bool = False, rng: np.random.Generator | int | None = None,
                  features: str = "points", blur: float = 0.0, grey_noise: float = 0.0,
-                 appearance: str = "affine"):
+                 appearance: str = "affine", look: Look | None = None):
         self.landmarks = list(landmarks)
         self.intrinsics = intrinsics
         self.pixel_noise = pixel_noise
@@ -39,21 +41,32 @@ class Scene:
             raise ValueError("a landmark is not visible from the target pose")
         self.target_points: list[np.ndarray] = target_points
         self.fixation_target = np.mean([p.mean(axis=0) for p in self.target_points], axis=0)
-        self.contours: ContourFeatures | None = None
+        self.contours: ContourFeatures | TrackedContours | None = None
         w, h = intrinsics.width, intrinsics.height
         # Unbounded field of view for contours: a canvas padded by half the image on each side
         self.pad = 0 if bounded or features != "contours" else w // 2
         self.canvas = Intrinsics(w + 2 * self.pad, h + 2 * self.pad, intrinsics.focal_length,
                                  intrinsics.projection, intrinsics.distortion)
+        self.camera = Camera(look, self.landmarks, target2world, self.canvas) \
+            if look is not None and features == "contours" else None
         if features == "contours":
             self.target_image = self.camera_image(target2world)
             inset = (self.pad, self.pad, self.pad + w, self.pad + h)
-            self.contours = ContourFeatures(self.target_image, len(self.landmarks), w, inset,
-                                            bounded=True, appearance=appearance)
+            if self.camera is not None:  # a realistic scene: landmarks tracked by windows
+                marks = self.camera.designations(self.landmarks, target2world, self.canvas)
+                self.contours = TrackedContours(self.target_image, marks, w, inset)
+            else:
+                self.contours = ContourFeatures(self.target_image, len(self.landmarks), w,
+                                                inset, bounded=True, appearance=appearance)
 
     def camera_image(self, cam2world: np.ndarray) -> np.ndarray:
-        """What the camera records (on the padded canvas): vertex jitter, blur, grey noise."""
-        img = render(self.landmarks, cam2world, self.canvas, self.pixel_noise, self.rng)
+        """What the camera records (on the padded canvas): vertex jitter, blur, grey noise;
+        with a scene also the background, light, distractors and exposure."""
+        if self.camera is not None:
+            img = self.camera.frame(self.landmarks, cam2world, self.canvas, self.pixel_noise,
+                                    self.rng)
+        else:
+            img = render(self.landmarks, cam2world, self.canvas, self.pixel_noise, self.rng)
         return degrade(img, self.blur, self.grey_noise, self.rng)
 
     def frame(self, canvas_image: np.ndarray) -> np.ndarray:

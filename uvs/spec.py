@@ -77,6 +77,7 @@ class LandmarkSpec(Strict):
     size: Annotated[float, Field(gt=0, le=1e3)] = 2.0
     position: Vec3 = (0.0, 0.0, 0.0)
     rotation: Rot3 = (0.0, 0.0, 0.0)
+    albedo: Annotated[float, Field(ge=0, le=1)] = 1.0  # with scene.light: its reflectance
 
     @model_validator(mode="after")
     def _one_shape(self) -> LandmarkSpec:
@@ -252,6 +253,48 @@ class ServoSpec(Strict):
     ibvs: IbvsSpec = IbvsSpec()
 
 
+class BackgroundSpec(Strict):
+    level: Annotated[float, Field(ge=0, le=255)] = 0.0  # mean grey of the background plane
+    texture: Annotated[float, Field(ge=0, le=1)] = 0.0  # contrast of its texture
+    scale: Annotated[float, Field(gt=0, le=200)] = 8.0  # texture feature size, px at the target
+    image: Annotated[str, Field(min_length=1, max_length=1024)] | None = None  # a photograph
+    # (any image file cv2 reads, in grey) as the texture instead of the procedural one
+
+
+class LightSpec(Strict):
+    direction: Vec3 = (0.0, 0.0, -1.0)  # world direction towards a distant light
+    ambient: Annotated[float, Field(ge=0, le=1)] = 0.3
+
+    @field_validator("direction")
+    @classmethod
+    def _nonzero(cls, v: Vec3) -> Vec3:
+        if float(np.linalg.norm(v)) < 1e-9:
+            raise ValueError("the light direction must not be zero")
+        return v
+
+
+class ExposureSpec(Strict):
+    drift: Annotated[float, Field(ge=-0.9, le=2)] = 0.0  # gain change per 100 moves, fraction
+    flicker: Annotated[float, Field(ge=0, le=0.5)] = 0.0  # std of a per-frame gain, fraction
+
+
+class SceneSpec(Strict):
+    """What a camera sees besides the landmarks (contour features; all seeded, all off by
+    default): a textured background plane behind them, Lambertian light, distractor shapes
+    that are not landmarks, and exposure changes over the run."""
+
+    background: BackgroundSpec = BackgroundSpec()
+    light: LightSpec | None = None
+    distractors: Annotated[int, Field(ge=0, le=20)] = 0
+    exposure: ExposureSpec = ExposureSpec()
+
+    @property
+    def active(self) -> bool:
+        b, e = self.background, self.exposure
+        return bool(b.level or b.texture or b.image or self.light is not None
+                    or self.distractors or e.drift or e.flicker)
+
+
 class LogSpec(Strict):
     dir: Annotated[str, Field(min_length=1, max_length=1024, pattern=r"^[^\x00]*$")] = "logs"
 
@@ -317,6 +360,7 @@ class Spec(Strict):
     log: LogSpec = LogSpec()
     target_motion: TargetMotionSpec | None = None
     bench: BenchSpec = BenchSpec()
+    scene: SceneSpec = SceneSpec()
 
     # -- builders --------------------------------------------------------------------------
     def joints(self, which: str) -> np.ndarray | None:
@@ -458,6 +502,20 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
         raise SpecError(path, key, problem) from None
     _check_visibility(spec, path)
     check_appearance(spec, path)
+    if spec.scene.background.image is not None:
+        import cv2
+
+        name = spec.scene.background.image
+        target = Path(name) if Path(name).is_absolute() else Path(path).parent / name
+        if cv2.imread(str(target), cv2.IMREAD_GRAYSCALE) is None:
+            raise SpecError(path, "scene.background.image", f"cannot read {target} as an image")
+        scene = spec.scene
+        spec = spec.model_copy(update={"scene": scene.model_copy(update={
+            "background": scene.background.model_copy(update={
+                "image": str(target.resolve())})})})
+    if spec.scene.active and spec.features == "contours" and spec.appearance == "projective":
+        raise SpecError(path, "scene", "the projective alignment compares grey levels, which "
+                        "light and exposure change: use appearance: affine with a scene")
     if spec.servo.method == "ibvs" and spec.robot.model != "free_flyer":
         raise SpecError(path, "servo.method", "ibvs, the calibrated baseline, drives the free "
                         "flyer only (it would need the arm's kinematic Jacobian)")

@@ -42,7 +42,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     "uvs.Omega": obj({"timestamp": TIME, "move": INT, "labels": {"type": "array",
                                                                      "items": STR},
                        "omega": {"type": "array", "items": {"type": ["number", "null"]}},
-                       "norm": {"type": ["number", "null"]}}),
+                       "norm": {"type": ["number", "null"]}, "features": STR}),
     "uvs.Jacobian": obj({"timestamp": TIME, "move": INT, "method": STR, "rows": INT,
                           "cols": INT, "data": ARR, "axes": {"type": "array", "items": STR},
                           "updated_column": {"type": ["string", "null"]}}),

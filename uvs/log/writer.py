@@ -170,11 +170,12 @@ class RunLog:
                 self._target_key, self._target_pose = key, pose_payload(move.target2world)
             self._json("/camera/target_pose", seq, ns, {"timestamp": ts, "frame_id": "world",
                                                         "pose": self._target_pose})
-        self._json("/servo/omega", seq, ns, {"timestamp": ts, "move": seq, "labels": self.labels,
-                                             "omega": floats(move.omega),
-                                             "norm": move.omega_norm,
-                                             "points": [np.asarray(p, float).tolist()
-                                                        for p in move.points]})
+        omega = {"timestamp": ts, "move": seq, "labels": self.labels,
+                 "omega": floats(move.omega), "norm": move.omega_norm,
+                 "points": [np.asarray(p, float).tolist() for p in move.points]}
+        if move.features_note:  # with a scene: the thresholds the tracker chose
+            omega["features"] = move.features_note
+        self._json("/servo/omega", seq, ns, omega)
         jac = move.jacobian
         upd = move.updated_column
         self._json("/servo/jacobian", seq, ns, {

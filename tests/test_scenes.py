@@ -1,0 +1,88 @@
+"""Scenes that look like a camera's: background, light, distractors, exposure, and contour
+features that track their landmarks through them or fail with a reason."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uvs.camera import Intrinsics
+from uvs.geometry import transform
+from uvs.landmarks import Landmark, preset_vertices
+from uvs.run import make_scene
+from uvs.scene_render import Camera, Look
+from uvs.spec import load_spec
+from uvs.tracking import TrackedContours
+
+INTR = Intrinsics(640, 480, 100.0)
+
+
+def _landmark(centre_px, scale_px=60.0, preset="irregular") -> Landmark:
+    v = preset_vertices(preset, 1.0)
+    v = v / np.linalg.norm(v, axis=1).max() * scale_px + centre_px
+    return Landmark((v - INTR.principal_point) / INTR.focal_length,
+                    transform(np.eye(3), [0.0, 0.0, 1.0]))
+
+
+def test_scene_is_off_by_default_and_each_part_shows(experiments):
+    spec, _ = load_spec(experiments / "fig3a-contours.yaml")
+    assert not spec.scene.active and make_scene(spec).camera is None
+    real, _ = load_spec(experiments / "fig3a-realistic.yaml")
+    scene = make_scene(real)
+    img = scene.camera_image(real.cam2world("target"))
+    corner = img[:100, :100].astype(float)
+    assert corner.std() > 5 and 30 < corner.mean() < 120  # textured background, shaded
+    assert len(scene.camera.distractors) == 3
+    later = scene.camera.frame(scene.landmarks, real.cam2world("target"), scene.canvas,
+                               gain=1.0 + 0.2 * 300 / 100)
+    assert later.astype(float).mean() > 1.3 * scene.camera.frame(
+        scene.landmarks, real.cam2world("target"), scene.canvas, gain=1.0).mean()
+
+
+def test_light_shades_by_orientation_and_side():
+    from uvs.scene_render import shade
+
+    light = (np.array([0.0, 0.0, -1.0]), 0.3)
+    cam = np.eye(4)
+    cam[:3, 3] = [0, 0, -5]
+    facing = shade(np.array([0.0, 0.0, -1.0]), cam, np.zeros(3), light)
+    tilted = shade(np.array([0.0, np.sin(1.0), -np.cos(1.0)]), cam, np.zeros(3), light)
+    assert facing == pytest.approx(1.0) and tilted == pytest.approx(0.3 + 0.7 * np.cos(1.0))
+    behind = (np.array([0.0, 0.0, 1.0]), 0.3)  # the light on the side the camera does not see
+    assert shade(np.array([0.0, 0.0, -1.0]), cam, np.zeros(3), behind) == pytest.approx(0.3)
+
+
+def test_tracking_through_texture_light_and_exposure():
+    look = Look(level=100.0, contrast=0.3, light=(np.array([0.0, -0.7071, -0.7071]), 0.3),
+                albedo=(1.0,), seed=2)
+    lm1, lm2 = _landmark([300.0, 230.0]), _landmark([330.0, 250.0], 66.0)
+    cam = Camera(look, [lm1], np.eye(4), INTR)
+    tracker = TrackedContours(cam.frame([lm1], np.eye(4), INTR, gain=1.0),
+                              cam.designations([lm1], np.eye(4), INTR), 640)
+    meas = tracker.measure(cam.frame([lm2], np.eye(4), INTR, gain=1.25))
+    assert meas, meas.reason
+    div = meas.omega[0]
+    assert div == pytest.approx(2 * (66.0 / 60.0 - 1), abs=0.02)
+    assert "threshold" in tracker.note
+
+
+def test_a_landmark_that_cannot_be_told_apart_fails_with_its_reason():
+    look = Look(albedo=(1.0, 1.0), level=20.0, seed=0)
+    lm, twin = _landmark([200.0, 240.0], 50.0), _landmark([450.0, 240.0], 50.0)
+    cam = Camera(look, [lm], np.eye(4), INTR)
+    frame = cam.frame([lm, twin], np.eye(4), INTR, gain=1.0)  # an identical second shape
+    alone = Camera(Look(albedo=(1.0,), level=20.0, seed=0), [lm], np.eye(4), INTR)
+    tracker = TrackedContours(alone.frame([lm], np.eye(4), INTR, gain=1.0),
+                              alone.designations([lm], np.eye(4), INTR), 640)
+    meas = tracker.measure(frame)
+    assert not meas and "cannot be told apart" in meas.reason
+
+
+@pytest.mark.slow
+def test_realistic_fig3a_servos(experiments):
+    from uvs.run import run_spec
+
+    spec, _ = load_spec(experiments / "fig3a-realistic.yaml")
+    result = run_spec(spec)
+    assert result.outcome.status == "converged", result.outcome
+    assert result.success(0.02, 1.0)

@@ -1,0 +1,249 @@
+"""Contour features in images that look like a camera's: each landmark is tracked from its
+previous image region through textured backgrounds, shading, distractors and exposure changes.
+
+For every landmark, in a window around where it was (the whole image on the first frame after
+the target view), the grey-level threshold is chosen from that window's own histogram (Otsu),
+the connected regions of the landmark's polarity (brighter or darker than its surroundings, as
+in the target view) are candidates, and the one whose affine-invariant moment signature, size
+and position best match the landmark's previous region is taken. Its moments are weighted by
+the local contrast, ``(I - background) / (foreground - background)`` clipped to [0, 1], so a
+uniform change of light or exposure does not move them. A landmark whose best candidate does
+not match, or is not clearly better than the next, is a falsy failure with its reason.
+
+Which regions of the target image are landmarks is designated once, as a user would point at
+them: the simulator gives the landmarks' pixels at the target pose (``designations``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from uvs.contours import Region
+from uvs.features import Affine, invariants
+from uvs.moments import affine_from_moments, image_moments
+from uvs.records import Measurement
+
+MIN_AREA = 20  # px
+EDGE = 3  # px around a region that still count as its edge
+BACKGROUND_SIGMA = 3.0  # px: how far the background under an edge is filled in from
+MAX_SIGNATURE = 1.5  # log-signature distance above which a candidate is not the landmark
+MARGIN_FRACTION = 0.75  # the search window: the previous box grown by this of its size ...
+MARGIN_PX = 40  # ... and at least this
+
+
+@dataclass
+class Track:
+    target: Region
+    bright: bool  # the landmark is brighter than its surroundings in the target view
+    midpoint: float  # halfway between its grey and its surroundings' in the target view
+    previous: Region | None = None
+    threshold: float = float("nan")
+    inside: float = 255.0  # its grey in the target view ...
+    outside: float = 0.0  # ... and its surroundings'
+
+
+
+def _signature_distance(a: Region, b: Region) -> float:
+    return float(np.abs(np.log(a.signature + 1e-3) - np.log(b.signature + 1e-3)).sum())
+
+
+def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
+                frame: tuple[int, int, int, int],
+                areas: tuple[float, float] = (MIN_AREA, np.inf),
+                level: float | None = None) -> tuple[list[Region], float]:
+    """Regions of the landmark's polarity in ``box`` of ``image`` whose pixel count lies in
+    ``areas``, and the threshold used: ``level``, or Otsu's on the box's histogram."""
+    x0, y0, x1, y1 = box
+    crop = image[y0:y1, x0:x1]
+    if crop.size < 16:
+        return [], float("nan")
+    smooth = cv2.GaussianBlur(crop, (0, 0), 1.0)
+    if level is None:
+        level, _ = cv2.threshold(smooth, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    mask = (smooth > level) if bright else (smooth < level)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    kernel = np.ones((2 * EDGE + 1, 2 * EDGE + 1), np.uint8)
+    wide = np.ones((4 * EDGE + 1, 4 * EDGE + 1), np.uint8)
+    h, w = crop.shape
+    out = []
+    for i in range(1, n):
+        area = stats[i, cv2.CC_STAT_AREA]
+        if area < max(MIN_AREA, areas[0]) or area > areas[1]:
+            continue
+        cx, cy, cw, ch = stats[i, :4]
+        pad = 2 * EDGE + 1
+        bx0, by0 = max(cx - pad, 0), max(cy - pad, 0)
+        bx1, by1 = min(cx + cw + pad, w), min(cy + ch + pad, h)
+        comp = (labels[by0:by1, bx0:bx1] == i).astype(np.uint8)
+        grey = crop[by0:by1, bx0:bx1].astype(float)
+        near = cv2.dilate(comp, kernel)
+        around = cv2.dilate(comp, wide).astype(bool) & ~near.astype(bool)
+        inner = cv2.erode(comp, np.ones((3, 3), np.uint8)).astype(bool)
+        fg = float(np.median(grey[inner])) if inner.any() else float(np.median(grey[comp > 0]))
+        bg = float(np.median(grey[around])) if around.any() else float(level)
+        if abs(fg - bg) < 1.0:
+            continue
+        # the background under the edge band, filled in from the pixels just outside it
+        # (normalised convolution), so that a textured background does not leak into the
+        # edge's weights
+        out_mask = (~near.astype(bool)).astype(np.float32)
+        den = cv2.GaussianBlur(out_mask, (0, 0), BACKGROUND_SIGMA)
+        num = cv2.GaussianBlur(grey.astype(np.float32) * out_mask, (0, 0), BACKGROUND_SIGMA)
+        local = np.where(den > 1e-3, num / np.maximum(den, 1e-3), bg).astype(float)
+        span = np.where(np.abs(fg - local) < 1.0, np.sign(fg - bg) or 1.0, fg - local)
+        weights = np.clip((grey - local) / span, 0.0, 1.0) * near
+        weights[inner] = 1.0  # inside is the landmark, whatever its texture or noise
+        m = image_moments(weights, origin=(float(x0 + bx0), float(y0 + by0)))
+        if m.area < MIN_AREA:
+            continue
+        touches = (x0 + cx <= frame[0] or y0 + cy <= frame[1] or x0 + cx + cw >= frame[2]
+                   or y0 + cy + ch >= frame[3])
+        box_i = (int(x0 + cx - EDGE), int(y0 + cy - EDGE), int(x0 + cx + cw + EDGE),
+                 int(y0 + cy + ch + EDGE))
+        out.append(Region(m, bool(touches), box_i, None))
+    return out, float(level)
+
+
+class TrackedContours:
+    """Omega of each landmark from images with backgrounds, light, distractors, exposure."""
+
+    def __init__(self, target_image: np.ndarray, designations: list[np.ndarray], width: int,
+                 inset: tuple[int, int, int, int] | None = None, bounded: bool = True):
+        self.width, self.bounded = width, bounded
+        h, w = target_image.shape
+        self.frame = inset or (0, 0, w, h)
+        self.offset = np.array(self.frame[:2], float)
+        self.tracks: list[Track] = []
+        self.note = ""
+        for i, mask in enumerate(designations):
+            ys, xs = np.nonzero(mask)
+            if len(xs) < MIN_AREA:
+                raise ValueError(f"landmark {i} covers {len(xs)} px of the target image")
+            inside = float(np.median(target_image[mask]))
+            ring = cv2.dilate(mask.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool) \
+                & ~cv2.dilate(mask.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+            outside = float(np.median(target_image[ring])) if ring.any() else 0.0
+            bright = inside >= outside
+            box = self._grow((int(xs.min()), int(ys.min()), int(xs.max()) + 1,
+                              int(ys.max()) + 1), target_image.shape, 0.2, 8)
+            cands, _ = _candidates(target_image, box, bright, self.frame)
+            best = max(cands, key=lambda r: _overlap(r, mask), default=None)
+            if best is None or _overlap(best, mask) < 0.5:
+                raise ValueError(f"landmark {i} cannot be told from its surroundings in the "
+                                 f"target image")
+            self.tracks.append(Track(best, bright, 0.5 * (inside + outside), inside=inside,
+                                     outside=outside))
+        self.target_median = max(float(np.median(target_image)), 1.0)
+
+    @staticmethod
+    def _grow(box, shape, fraction: float, least: int) -> tuple[int, int, int, int]:
+        x0, y0, x1, y1 = box
+        pad = int(max(fraction * max(x1 - x0, y1 - y0), least))
+        return (max(x0 - pad, 0), max(y0 - pad, 0), min(x1 + pad, shape[1]),
+                min(y1 + pad, shape[0]))
+
+    def measure(self, image: np.ndarray) -> Measurement:
+        current: list[Region] = []
+        notes = []
+        for i, track in enumerate(self.tracks):
+            prev = track.previous
+            box = (0, 0, image.shape[1], image.shape[0]) if prev is None else \
+                self._grow(prev.box, image.shape, MARGIN_FRACTION, MARGIN_PX)
+            ref_area = (prev or track.target).moments.area
+            if prev is None:  # the whole image, whose histogram is mostly background: try
+                # thresholds between the target view's landmark and surround greys (scaled by
+                # the change of overall brightness) and Otsu's, and keep what matches best
+                gain = max(float(np.median(image)), 1.0) / self.target_median
+                best: tuple[float, list[Region], float] | None = None
+                for level_try in self._levels(track, gain):
+                    found, used = _candidates(image, box, track.bright, self.frame,
+                                              (ref_area / 8.0, ref_area * 8.0), level_try)
+                    top = min((self._score(track.target, c, False) for c in found),
+                              default=np.inf)
+                    if best is None or top < best[0]:
+                        best = (top, found, used)
+                assert best is not None
+                _top, cands, level = best
+            else:
+                cands, level = _candidates(image, box, track.bright, self.frame,
+                                           (ref_area / 3.0, ref_area * 3.0))
+            track.threshold = level
+            notes.append(f"L{i} threshold {level:.0f}")
+            ref = prev or track.target
+            scored = sorted((self._score(ref, c, prev is not None), j)
+                            for j, c in enumerate(cands))
+            if not scored or scored[0][0] > MAX_SIGNATURE + (2.0 if prev else 0.0):
+                self._lost()
+                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: no region "
+                                   f"in its window matches it (threshold {level:.0f}, "
+                                   f"{len(cands)} candidate(s))")
+            if len(scored) > 1 and scored[1][0] < 1.15 * scored[0][0] + 0.05:
+                self._lost()
+                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i} cannot be "
+                                   f"told apart from another region (scores {scored[0][0]:.2f}"
+                                   f" and {scored[1][0]:.2f})")
+            region = cands[scored[0][1]]
+            if self.bounded and region.touches_border:
+                self._lost()
+                return Measurement(np.zeros(0), ok=False,
+                                   reason=f"landmark {i} is partly outside the image")
+            current.append(region)
+        omega = []
+        for i, (track, c) in enumerate(zip(self.tracks, current, strict=True)):
+            est = affine_from_moments(track.target.moments, c.moments,
+                                      target_whitened=track.target.whitened)
+            if not est:
+                self._lost()
+                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
+            omega.append(invariants(Affine(est.matrix, est.translation), self.width))
+        for track, c in zip(self.tracks, current, strict=True):
+            track.previous = c
+        self.note = ", ".join(notes)
+        point = np.mean([c.moments.centroid for c in current], axis=0) - self.offset
+        target = np.mean([t.target.moments.centroid for t in self.tracks], axis=0) - self.offset
+        return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)
+
+    @property
+    def previous(self) -> list[Region] | None:
+        """The regions of the last good frame (None: the next frame searches everywhere)."""
+        prev = [t.previous for t in self.tracks]
+        return None if any(p is None for p in prev) else prev  # type: ignore[return-value]
+
+    @previous.setter
+    def previous(self, value: None) -> None:
+        if value is None:
+            self._lost()
+
+    def _lost(self) -> None:
+        """A failed frame: the next one searches the whole image again."""
+        for track in self.tracks:
+            track.previous = None
+
+    @staticmethod
+    def _levels(track: Track, gain: float) -> list[float | None]:
+        """Thresholds for a whole-image search: a quarter, half and three quarters of the way
+        from the surround's grey to the landmark's (scaled by ``gain``), then Otsu's."""
+        lo, hi = track.outside * gain, track.inside * gain
+        return [float(np.clip(lo + f * (hi - lo), 1.0, 254.0)) for f in (0.5, 0.3, 0.7)] \
+            + [None]
+
+    @staticmethod
+    def _score(ref: Region, cand: Region, tracked: bool) -> float:
+        score = _signature_distance(ref, cand)
+        if tracked:  # near where it was, of about the size it had
+            size = np.sqrt(ref.moments.area)
+            score += float(np.linalg.norm(cand.moments.centroid - ref.moments.centroid)) / size
+            score += abs(float(np.log(cand.moments.area / ref.moments.area)))
+        return score
+
+
+def _overlap(region: Region, mask: np.ndarray) -> float:
+    """Share of the designated pixels inside the region's box (a cheap designation test)."""
+    x0, y0, x1, y1 = region.box
+    x0, y0 = max(x0, 0), max(y0, 0)
+    inside = mask[y0:y1, x0:x1].sum()
+    return float(inside) / max(float(mask.sum()), 1.0) * \
+        min(1.0, float(mask.sum()) / max(region.moments.area, 1.0))
