@@ -1,7 +1,8 @@
 # The paper's Figure 4 in an image that looks like a camera's (textured table, light at 45
-# degrees, three distractors, exposure drift; see fig3a-realistic.yaml): the Scorbot ER-VII, camera in the hand, one landmark contour about
-# 126 mm long, the camera starting about 450 mm from its target (direct path), fixation at
-# every step, joint control. Lengths in mm.
+# degrees from above, three distractors, exposure drift; see fig3a-realistic.yaml): the
+# Scorbot ER-VII, camera in the hand, one landmark contour about 126 mm long, the camera
+# starting about 450 mm from its target (direct path), fixation at every step, joint control.
+# Lengths in mm.
 name: fig4-realistic
 seed: 0
 camera:
@@ -32,6 +33,6 @@ servo:
   lost_grace: 3
 scene:
   background: {level: 100, texture: 0.3, scale: 6}
-  light: {direction: [0, -0.7071, -0.7071], ambient: 0.3}
+  light: {direction: [0, -0.7071, 0.7071], ambient: 0.3}  # from above the table
   distractors: 3
   exposure: {drift: 0.2, flicker: 0.01}

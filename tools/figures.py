@@ -1,7 +1,8 @@
 """``make figures``: regenerate docs/figures/*.png from the shipped specs.
 
 Runs fig3a and fig3b (the paper's Figure 3, without and with fixation), fig4 (the Scorbot,
-Figure 4), the fig6a and fig6b movement fields (Figure 6) and a small fig3a bench, in a
+Figure 4), the fig6a and fig6b movement fields (Figure 6), one camera frame of each realistic
+scene (fig3a-realistic, fig4-realistic) and a small fig3a bench, in a
 temporary folder, and writes the figures the README shows. Seeded: the same code gives the same
 figures (palette PNGs, Pillow comes with matplotlib). Each PNG is checked to stay under 200 kB.
 
@@ -73,6 +74,17 @@ def main() -> None:
                                        field.depths, result.target, result.ambiguous,
                                        tmp / f"{fig}.png")
             keep(path, f"{fig}-quiver.png")
+        from uvs.run import make_scene
+
+        for fig in ("fig3a-realistic", "fig4-realistic"):  # one camera frame at the start
+            import cv2
+
+            spec, _ = load_spec(ROOT / "experiments" / f"{fig}.yaml")
+            scene = make_scene(spec)
+            scene.measure(spec.cam2world("start"))
+            assert scene.last_image is not None
+            cv2.imwrite(str(tmp / f"{fig}.png"), scene.last_image)
+            keep(tmp / f"{fig}.png", f"{fig}-frame.png")
         spec, _ = load_spec(ROOT / "experiments/fig3a.yaml")
         trials = run_jobs(make_jobs(spec, ["perturbation", "calibration", "broyden", "ibvs"],
                                     [0.0, 0.5, 1.0], args.starts), jobs=args.jobs)

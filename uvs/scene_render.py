@@ -23,6 +23,7 @@ from uvs.landmarks import Landmark
 from uvs.render import coverage, image_polygon
 
 TEXTURE = 1024  # texels a side of the background tile
+TILES = 3  # the tile repeated TILES x TILES: about 3,000 px at the target view
 WHITE = 200.0  # grey of a fully lit albedo-1 landmark: headroom for exposure to brighten it
 
 
@@ -105,6 +106,7 @@ class Backdrop:
     plane2world: np.ndarray
     texel: float
     texture: np.ndarray
+    level: float = 0.0  # grey beyond the texture
 
 
 def make_backdrop(landmarks: Sequence[Landmark], target2world: np.ndarray, intr: Intrinsics,
@@ -137,7 +139,10 @@ def make_backdrop(landmarks: Sequence[Landmark], target2world: np.ndarray, intr:
         smooth = np.real(np.fft.ifft2(np.fft.fft2(noise) * kernel))
         tex = (smooth / max(float(smooth.std()), 1e-12)).astype(np.float32)
     grey = level * (1.0 + contrast * np.clip(tex / 2.0, -1.0, 1.0))
-    return Backdrop(plane2world, texel, np.clip(grey, 0, 255).astype(np.float32))
+    # the tile repeated 3 x 3 (it wraps seamlessly): warped with a constant border, three times
+    # faster than OpenCV's wrapping border
+    tiled = np.tile(np.clip(grey, 0, 255).astype(np.float32), (TILES, TILES))
+    return Backdrop(plane2world, texel, tiled, float(level))
 
 
 def shade(normal: np.ndarray, cam2world: np.ndarray, origin: np.ndarray,
@@ -158,7 +163,7 @@ def _draw_backdrop(image: np.ndarray, back: Backdrop, cam2world: np.ndarray,
     k = np.array([[intr.focal_length, 0, intr.principal_point[0]],
                   [0, intr.focal_length, intr.principal_point[1]], [0, 0, 1.0]])
     # texel (i, j) -> plane (s, t) -> camera -> pixels
-    half = TEXTURE / 2.0
+    half = TILES * TEXTURE / 2.0
     texel2plane = np.array([[back.texel, 0, -half * back.texel],
                             [0, back.texel, -half * back.texel], [0, 0, 1.0]])
     cols = np.column_stack([rot @ p2w[:3, 0], rot @ p2w[:3, 1],
@@ -167,7 +172,8 @@ def _draw_backdrop(image: np.ndarray, back: Backdrop, cam2world: np.ndarray,
     if float(cols[2, 2]) <= 0:  # the plane's origin behind the camera: leave it out
         return
     warped = cv2.warpPerspective(back.texture, hom, (image.shape[1], image.shape[0]),
-                                 flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+                                 flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                                 borderValue=back.level)
     image += warped * shade(p2w[:3, 2], cam2world, p2w[:3, 3], light)
 
 
