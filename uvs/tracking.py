@@ -27,9 +27,13 @@ from uvs.moments import affine_from_moments, image_moments
 from uvs.records import Measurement
 
 MIN_AREA = 20  # px
+CONTRAST_WEIGHT = 5.0  # score per unit of |log| contrast change on a whole-image search
+CONTRAST: dict[int, float] = {}  # |foreground - background| grey of each candidate region
 EDGE = 3  # px around a region that still count as its edge
 BACKGROUND_SIGMA = 3.0  # px: how far the background under an edge is filled in from
-MAX_SIGNATURE = 1.5  # log-signature distance above which a candidate is not the landmark
+MAX_SIGNATURE = 4.0  # log-signature distance above which a candidate is not the landmark
+# (perspective at close range bends the affine invariants: a true match reaches 2 to 3;
+# other shapes measured 5 to 12)
 MARGIN_FRACTION = 0.75  # the search window: the previous box grown by this of its size ...
 MARGIN_PX = 40  # ... and at least this
 
@@ -39,6 +43,7 @@ class Track:
     target: Region
     bright: bool  # the landmark is brighter than its surroundings in the target view
     midpoint: float  # halfway between its grey and its surroundings' in the target view
+    contrast: float = 1.0  # |its grey - its surroundings'| in the target view
     previous: Region | None = None
     threshold: float = float("nan")
     inside: float = 255.0  # its grey in the target view ...
@@ -103,7 +108,9 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
                    or y0 + cy + ch >= frame[3])
         box_i = (int(x0 + cx - EDGE), int(y0 + cy - EDGE), int(x0 + cx + cw + EDGE),
                  int(y0 + cy + ch + EDGE))
-        out.append(Region(m, bool(touches), box_i, None))
+        region = Region(m, bool(touches), box_i, None)
+        CONTRAST[id(region)] = abs(fg - bg)
+        out.append(region)
     return out, float(level)
 
 
@@ -134,7 +141,8 @@ class TrackedContours:
             if best is None or _overlap(best, mask) < 0.5:
                 raise ValueError(f"landmark {i} cannot be told from its surroundings in the "
                                  f"target image")
-            self.tracks.append(Track(best, bright, 0.5 * (inside + outside), inside=inside,
+            self.tracks.append(Track(best, bright, 0.5 * (inside + outside),
+                                     max(abs(inside - outside), 1.0), inside=inside,
                                      outside=outside))
         self.target_median = max(float(np.median(target_image)), 1.0)
 
@@ -146,6 +154,7 @@ class TrackedContours:
                 min(y1 + pad, shape[0]))
 
     def measure(self, image: np.ndarray) -> Measurement:
+        CONTRAST.clear()
         current: list[Region] = []
         notes = []
         for i, track in enumerate(self.tracks):
@@ -161,8 +170,8 @@ class TrackedContours:
                 for level_try in self._levels(track, gain):
                     found, used = _candidates(image, box, track.bright, self.frame,
                                               (ref_area / 8.0, ref_area * 8.0), level_try)
-                    top = min((self._score(track.target, c, False) for c in found),
-                              default=np.inf)
+                    top = min((self._score(track.target, c, False, track.contrast * gain)
+                               for c in found), default=np.inf)
                     if best is None or top < best[0]:
                         best = (top, found, used)
                 assert best is not None
@@ -173,7 +182,9 @@ class TrackedContours:
             track.threshold = level
             notes.append(f"L{i} threshold {level:.0f}")
             ref = prev or track.target
-            scored = sorted((self._score(ref, c, prev is not None), j)
+            expect = None if prev is not None else track.contrast * max(
+                float(np.median(image)), 1.0) / self.target_median
+            scored = sorted((self._score(ref, c, prev is not None, expect), j)
                             for j, c in enumerate(cands))
             if not scored or scored[0][0] > MAX_SIGNATURE + (2.0 if prev else 0.0):
                 self._lost()
@@ -231,8 +242,12 @@ class TrackedContours:
             + [None]
 
     @staticmethod
-    def _score(ref: Region, cand: Region, tracked: bool) -> float:
+    def _score(ref: Region, cand: Region, tracked: bool,
+               contrast: float | None = None) -> float:
         score = _signature_distance(ref, cand)
+        if contrast is not None and id(cand) in CONTRAST:  # the landmark's own grey level
+            score += CONTRAST_WEIGHT * abs(float(np.log(max(CONTRAST[id(cand)], 1.0)
+                                                        / contrast)))
         if tracked:  # near where it was, of about the size it had
             size = np.sqrt(ref.moments.area)
             score += float(np.linalg.norm(cand.moments.centroid - ref.moments.centroid)) / size
