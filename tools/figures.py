@@ -49,13 +49,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
 
-        def keep(path: Path, as_name: str) -> None:
-            """Copy a figure into docs as a 128-colour palette PNG (a third of the size)."""
+        def keep(path: Path, as_name: str, colours: int = 128) -> None:
+            """Copy a figure into docs as a palette PNG (a third of the size)."""
             from PIL import Image
 
             dst = out / as_name
             with Image.open(path) as img:
-                img.convert("RGB").quantize(colors=128, method=Image.Quantize.MEDIANCUT) \
+                img.convert("RGB").quantize(colors=colours, method=Image.Quantize.MEDIANCUT) \
                     .save(dst, optimize=True)
             made.append(dst)
 
@@ -83,8 +83,10 @@ def main() -> None:
             scene = make_scene(spec)
             scene.measure(spec.cam2world("start"))
             assert scene.last_image is not None
-            cv2.imwrite(str(tmp / f"{fig}.png"), scene.last_image)
-            keep(tmp / f"{fig}.png", f"{fig}-frame.png")
+            frame = cv2.resize(scene.last_image, None, fx=0.75, fy=0.75,
+                               interpolation=cv2.INTER_AREA)  # camera noise does not compress
+            cv2.imwrite(str(tmp / f"{fig}.png"), frame)
+            keep(tmp / f"{fig}.png", f"{fig}-frame.png", colours=48)
         spec, _ = load_spec(ROOT / "experiments/fig3a.yaml")
         trials = run_jobs(make_jobs(spec, ["perturbation", "calibration", "broyden", "ibvs"],
                                     [0.0, 0.5, 1.0], args.starts), jobs=args.jobs)
