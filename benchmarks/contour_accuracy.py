@@ -53,16 +53,20 @@ def random_warp(rng) -> np.ndarray:
     return s * rot @ np.array([[1.0, sh], [0.0, 1.0]])
 
 
+def affine_pair(preset: str, rng) -> tuple[np.ndarray, np.ndarray]:
+    """A preset's vertices (radius 40 to 80 px) before and after a random affine warp, px."""
+    radius = rng.uniform(40, 80)
+    base = preset_vertices(preset, 1.0)
+    base = base / np.linalg.norm(base, axis=1).max() * radius
+    a = random_warp(rng)
+    centre = np.array([320.0, 240.0]) + rng.uniform(-60, 60, 2)
+    return base + centre, base @ a.T + centre + rng.uniform(-30, 30, 2)
+
+
 def run(preset: str, warps: int, blur: float, noise: float, rng) -> tuple[np.ndarray, list]:
     errors, times = [], []
     for _ in range(warps):
-        radius = rng.uniform(40, 80)
-        base = preset_vertices(preset, 1.0)
-        base = base / np.linalg.norm(base, axis=1).max() * radius
-        a = random_warp(rng)
-        centre = np.array([320.0, 240.0]) + rng.uniform(-60, 60, 2)
-        src = base + centre
-        dst = base @ a.T + centre + rng.uniform(-30, 30, 2)
+        src, dst = affine_pair(preset, rng)
         t0 = time.perf_counter()
         im1, im2 = draw(src, rng, blur, noise), draw(dst, rng, blur, noise)
         r1, r2 = extract_regions(im1, 1), extract_regions(im2, 1)
@@ -141,13 +145,7 @@ def run_scene(preset: str, warps: int, condition: dict, blur: float, noise: floa
                 light=condition.get("light"), distractors=condition.get("distractors", 0),
                 albedo=(1.0,), seed=int(rng.integers(1 << 30)))
     for _ in range(warps):
-        radius = rng.uniform(40, 80)
-        base = preset_vertices(preset, 1.0)
-        base = base / np.linalg.norm(base, axis=1).max() * radius
-        a = random_warp(rng)
-        centre = np.array([320.0, 240.0]) + rng.uniform(-60, 60, 2)
-        src = base + centre
-        dst = base @ a.T + centre + rng.uniform(-30, 30, 2)
+        src, dst = affine_pair(preset, rng)
         lm1 = Landmark((src - INTR.principal_point) / INTR.focal_length,
                        transform(np.eye(3), [0.0, 0.0, 1.0]))
         lm2 = Landmark((dst - INTR.principal_point) / INTR.focal_length,
