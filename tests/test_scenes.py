@@ -86,3 +86,18 @@ def test_realistic_fig3a_servos(experiments):
     result = run_spec(spec)
     assert result.outcome.status == "converged", result.outcome
     assert result.success(0.02, 1.0)
+
+
+def test_a_target_view_that_cannot_be_recorded_exits_2(tmp_path):
+    from click.testing import CliRunner
+
+    from uvs.cli import main
+
+    spec = tmp_path / "dark.yaml"
+    spec.write_text("name: dark\nfeatures: contours\nlandmarks:\n  - preset: irregular\n"
+                    "    albedo: 0.0\nstart: {position: [0.5, 0, -9], look_at: [0, 0, 0]}\n"
+                    "target: {position: [0, 0, -8], look_at: [0, 0, 0]}\n"
+                    "scene: {background: {level: 0}, distractors: 1}\n")
+    out = CliRunner().invoke(main, ["run", str(spec), "--log", str(tmp_path / "d.mcap")])
+    assert out.exit_code == 2 and isinstance(out.exception, SystemExit), out.output
+    assert "landmark 0" in out.output

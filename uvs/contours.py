@@ -15,6 +15,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from uvs.align import TargetRegion
+from uvs.errors import TargetViewError
 from uvs.features import Affine, invariants
 from uvs.moments import Moments, affine_from_moments, complex_moments, image_moments, whitening
 from uvs.projective import Homography, normalise, projective_invariants
@@ -111,7 +112,7 @@ class ContourFeatures:
         self.appearance = appearance
         regions = extract_regions(target_image, count, inset)
         if len(regions) < count:
-            raise ValueError(f"the target image shows {len(regions)} landmark region(s), "
+            raise TargetViewError(f"the target image shows {len(regions)} landmark region(s), "
                              f"expected {count}")
         self.target = regions  # landmark i is the i-th largest region of the target view
         self.aligners = [TargetRegion(target_image, r.box, r.near) for r in regions] \

@@ -12,3 +12,8 @@ class SpecError(UvsError):
         self.path, self.key, self.problem = path, key, problem
         where = f"{path}: {key}: " if key else f"{path}: "
         super().__init__(where + problem)
+
+
+class TargetViewError(UvsError, ValueError):
+    """The target view cannot be recorded (a landmark not visible, too small, or not told
+    from its surroundings): the spec is valid but describes a scene that cannot be served."""

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from uvs.camera import Intrinsics, to_camera
+from uvs.errors import TargetViewError
 from uvs.geometry import transform
 from uvs.landmarks import Landmark
 from uvs.render import coverage, image_polygon
@@ -127,7 +128,7 @@ def make_backdrop(landmarks: Sequence[Landmark], target2world: np.ndarray, intr:
     if image is not None:
         photo = cv2.imread(image, cv2.IMREAD_GRAYSCALE)
         if photo is None:
-            raise ValueError(f"cannot read {image} as an image")
+            raise TargetViewError(f"cannot read {image} as an image")
         tex = cv2.resize(photo.astype(np.float32), (TEXTURE, TEXTURE),
                          interpolation=cv2.INTER_AREA)
         tex = (tex - tex.mean()) / max(float(tex.std()), 1e-6)

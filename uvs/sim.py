@@ -12,6 +12,7 @@ import numpy as np
 
 from uvs.camera import Intrinsics, depths, project
 from uvs.contours import ContourFeatures
+from uvs.errors import TargetViewError
 from uvs.landmarks import Landmark
 from uvs.projective import appearance_of
 from uvs.records import Measurement
@@ -38,7 +39,7 @@ class Scene:
         self.last_image: np.ndarray | None = None
         target_points = self.image_points(target2world, noise=False)
         if target_points is None:
-            raise ValueError("a landmark is not visible from the target pose")
+            raise TargetViewError("a landmark is not visible from the target pose")
         self.target_points: list[np.ndarray] = target_points
         self.fixation_target = np.mean([p.mean(axis=0) for p in self.target_points], axis=0)
         self.contours: ContourFeatures | TrackedContours | None = None

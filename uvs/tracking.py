@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from uvs.contours import Region
+from uvs.errors import TargetViewError
 from uvs.features import Affine, invariants
 from uvs.moments import affine_from_moments, image_moments
 from uvs.records import Measurement
@@ -128,7 +129,7 @@ class TrackedContours:
         for i, mask in enumerate(designations):
             ys, xs = np.nonzero(mask)
             if len(xs) < MIN_AREA:
-                raise ValueError(f"landmark {i} covers {len(xs)} px of the target image")
+                raise TargetViewError(f"landmark {i} covers {len(xs)} px of the target image")
             inside = float(np.median(target_image[mask]))
             ring = cv2.dilate(mask.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool) \
                 & ~cv2.dilate(mask.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
@@ -139,7 +140,7 @@ class TrackedContours:
             cands, _ = _candidates(target_image, box, bright, self.frame)
             best = max(cands, key=lambda r: _overlap(r, mask), default=None)
             if best is None or _overlap(best, mask) < 0.5:
-                raise ValueError(f"landmark {i} cannot be told from its surroundings in the "
+                raise TargetViewError(f"landmark {i} cannot be told from its surroundings in the "
                                  f"target image")
             self.tracks.append(Track(best, bright, 0.5 * (inside + outside),
                                      max(abs(inside - outside), 1.0), inside=inside,
