@@ -53,11 +53,11 @@ def normalise(pixel_homography: np.ndarray, centre: np.ndarray, width: float) ->
     return h / h[2, 2]
 
 
-def homography_from_points(target: np.ndarray, current: np.ndarray, width: float,
-                           refine: int = 0) -> Homography:
+def homography_from_points(target: np.ndarray, current: np.ndarray,
+                           width: float) -> Homography:
     """Homography from (N >= 4, 2) target points to matched current points: the normalised
-    DLT (exact for exact points), then ``refine`` Gauss-Newton steps on the reprojection error
-    (the maximum-likelihood fit under Gaussian pixel noise; no-ops for exact points).
+    DLT, exact for exact points. (A Gauss-Newton step on the reprojection error after it changed
+    the residual of 0.5 px noise by 0.02% and doubled the cost: left out.)
 
     Written out rather than ``cv2.findHomography``: OpenCV's refinement stops at about 1e-5 px
     on exact points, a floor far above the 1e-8 in omega the servo reaches."""
@@ -79,25 +79,7 @@ def homography_from_points(target: np.ndarray, current: np.ndarray, width: float
     d = np.diag([scale, scale, 1.0])
     h = d @ h @ np.linalg.inv(d)  # back from the spread-normalised coordinates
     h = h / h[2, 2]
-    for _ in range(refine):
-        h = _gauss_newton(h, x, y)
     return Homography(h, centre, width, float(np.sqrt((x ** 2).sum(axis=1).mean())))
-
-
-def _gauss_newton(h: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """One Gauss-Newton step on sum |y - H(x)|^2 over the 8 free entries (H[2, 2] = 1)."""
-    xh = np.column_stack([x, np.ones(len(x))])
-    num = xh @ h[:2].T  # (N, 2)
-    den = xh @ h[2]  # (N,)
-    pred = num / den[:, None]
-    r = (y - pred).ravel()
-    jac = np.zeros((2 * len(x), 8))
-    jac[0::2, 0:3] = xh / den[:, None]
-    jac[1::2, 3:6] = xh / den[:, None]
-    jac[0::2, 6:8] = -pred[:, :1] * x / den[:, None]
-    jac[1::2, 6:8] = -pred[:, 1:] * x / den[:, None]
-    step, *_ = np.linalg.lstsq(jac, r, rcond=None)
-    return h + np.append(step, 0.0).reshape(3, 3)
 
 
 def projective_invariants(hom: Homography) -> np.ndarray:

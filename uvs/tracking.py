@@ -29,7 +29,6 @@ from uvs.records import Measurement
 
 MIN_AREA = 20  # px
 CONTRAST_WEIGHT = 5.0  # score per unit of |log| contrast change on a whole-image search
-CONTRAST: dict[int, float] = {}  # |foreground - background| grey of each candidate region
 EDGE = 3  # px around a region that still count as its edge
 BACKGROUND_SIGMA = 3.0  # px: how far the background under an edge is filled in from
 MAX_SIGNATURE = 4.0  # log-signature distance above which a candidate is not the landmark
@@ -109,9 +108,7 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
                    or y0 + cy + ch >= frame[3])
         box_i = (int(x0 + cx - EDGE), int(y0 + cy - EDGE), int(x0 + cx + cw + EDGE),
                  int(y0 + cy + ch + EDGE))
-        region = Region(m, bool(touches), box_i, None)
-        CONTRAST[id(region)] = abs(fg - bg)
-        out.append(region)
+        out.append(Region(m, bool(touches), box_i, None, abs(fg - bg)))
     return out, float(level)
 
 
@@ -155,9 +152,11 @@ class TrackedContours:
                 min(y1 + pad, shape[0]))
 
     def measure(self, image: np.ndarray) -> Measurement:
-        CONTRAST.clear()
         current: list[Region] = []
         notes = []
+        # the change of overall brightness since the target view, for whole-image searches
+        gain = max(float(np.median(image)), 1.0) / self.target_median \
+            if any(t.previous is None for t in self.tracks) else 1.0
         for i, track in enumerate(self.tracks):
             prev = track.previous
             box = (0, 0, image.shape[1], image.shape[0]) if prev is None else \
@@ -166,7 +165,6 @@ class TrackedContours:
             if prev is None:  # the whole image, whose histogram is mostly background: try
                 # thresholds between the target view's landmark and surround greys (scaled by
                 # the change of overall brightness) and Otsu's, and keep what matches best
-                gain = max(float(np.median(image)), 1.0) / self.target_median
                 best: tuple[float, list[Region], float] | None = None
                 for level_try in self._levels(track, gain):
                     found, used = _candidates(image, box, track.bright, self.frame,
@@ -183,8 +181,7 @@ class TrackedContours:
             track.threshold = level
             notes.append(f"L{i} threshold {level:.0f}")
             ref = prev or track.target
-            expect = None if prev is not None else track.contrast * max(
-                float(np.median(image)), 1.0) / self.target_median
+            expect = None if prev is not None else track.contrast * gain
             scored = sorted((self._score(ref, c, prev is not None, expect), j)
                             for j, c in enumerate(cands))
             if not scored or scored[0][0] > MAX_SIGNATURE + (2.0 if prev else 0.0):
@@ -246,8 +243,8 @@ class TrackedContours:
     def _score(ref: Region, cand: Region, tracked: bool,
                contrast: float | None = None) -> float:
         score = _signature_distance(ref, cand)
-        if contrast is not None and id(cand) in CONTRAST:  # the landmark's own grey level
-            score += CONTRAST_WEIGHT * abs(float(np.log(max(CONTRAST[id(cand)], 1.0)
+        if contrast is not None and cand.contrast > 0:  # the landmark's own grey level
+            score += CONTRAST_WEIGHT * abs(float(np.log(max(cand.contrast, 1.0)
                                                         / contrast)))
         if tracked:  # near where it was, of about the size it had
             size = np.sqrt(ref.moments.area)
