@@ -111,6 +111,7 @@ class Run:
         """The robot moves; with a moving target the landmarks (and the target pose, which is
         defined relative to them) move on by one move's worth."""
         out = self.robot.actuate(self.actuation.execute(command))
+        self.scene.tick()
         if self.world_motion is not None:
             self.scene.move_landmarks(self.world_motion)
             self.target2world = self.world_motion @ self.target2world

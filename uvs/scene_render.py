@@ -56,13 +56,17 @@ class Camera:
             if (look.level or look.contrast or look.image) else None
         self.distractors = make_distractors(landmarks, look.distractors, rng)
         self.exposure = np.random.default_rng([look.seed, 0xF1C])
-        self.frames = 0
+        self.moves = 0  # robot moves so far: the exposure drifts with them
+
+    def tick(self) -> None:
+        """The robot made a move."""
+        self.moves += 1
 
     def gain(self) -> float:
-        g = 1.0 + self.look.drift * self.frames / 100.0
+        """This frame's exposure gain: drift per 100 moves, flicker drawn every frame."""
+        g = 1.0 + self.look.drift * self.moves / 100.0
         if self.look.flicker:
             g *= 1.0 + self.look.flicker * float(self.exposure.standard_normal())
-        self.frames += 1
         return max(g, 0.0)
 
     def frame(self, landmarks: Sequence[Landmark], cam2world: np.ndarray, intr: Intrinsics,

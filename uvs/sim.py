@@ -113,6 +113,11 @@ class Scene:
         return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,
                            points=tuple(pts))
 
+    def tick(self) -> None:
+        """The robot made a move (the exposure of a scene drifts with moves)."""
+        if self.camera is not None:
+            self.camera.tick()
+
     def move_landmarks(self, motion: np.ndarray) -> None:
         """Apply a rigid world motion (4, 4) to every landmark (moving targets)."""
         self.landmarks = [Landmark(lm.vertices, motion @ lm.plane2world)
