@@ -111,6 +111,7 @@ class Trial:
     steady_orientation_error: float = float("nan")
     appearance: str = "affine"  # the uncalibrated methods' omega; ibvs uses image points
     sweep: tuple[tuple[str, str], ...] = ()  # (spec key, value) of a --sweep variant
+    frames: int = 0  # camera frames measured after moves (several averaged at rest)
 
     def row(self) -> dict:
         d = asdict(self)
@@ -175,7 +176,8 @@ def run_job(job: Job) -> Trial:
     return Trial(job.method, job.noise, job.start, result.outcome.status,
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error,
-                 appearance=_appearance(spec, job.method), sweep=job.sweep)
+                 appearance=_appearance(spec, job.method), sweep=job.sweep,
+                 frames=result.outcome.frames)
 
 
 def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
@@ -203,7 +205,8 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
                  bool(result.outcome.status in ("max_moves", "converged")),
                  result.outcome.moves, result.path_ratio, result.position_error,
                  result.orientation_error, float(np.median(tail[:, 0])),
-                 float(np.median(tail[:, 1])), _appearance(spec, job.method), job.sweep)
+                 float(np.median(tail[:, 1])), _appearance(spec, job.method), job.sweep,
+                 result.outcome.frames)
 
 
 def _appearance(spec: Spec, method: str) -> str:
@@ -226,6 +229,7 @@ def summarise(trials: list[Trial]) -> dict[str, float]:
         "runs": len(trials),
         "success": len(ok) / n,
         "median_moves": float(np.median([t.moves for t in trials])),
+        "median_frames": float(np.median([t.frames for t in trials])),
         "p90_moves": float(np.percentile([t.moves for t in trials], 90)),
         "median_path_ratio": float(np.median([t.path_ratio for t in trials])),
         "median_position_error": float(np.median([t.position_error for t in trials])),

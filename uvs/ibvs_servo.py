@@ -48,6 +48,11 @@ class IbvsController:
         self.best_norm, self.best_move = float("inf"), 0
         self.outcome: Outcome | None = None
 
+    @property
+    def frames(self) -> int:
+        """Frames measured after moves: one a move."""
+        return self.moves
+
     def norm(self) -> float:
         return float(np.linalg.norm(self.last.omega)) if self.last.omega.size else float("nan")
 
@@ -57,7 +62,7 @@ class IbvsController:
 
     def _stop(self, status: str, reason: str) -> None:
         self.outcome = Outcome(status, reason, self.moves, self.norm(), self.best_norm,
-                               self.best_move)
+                               self.best_move, self.frames)
 
     def run(self) -> Iterator[Move]:
         """Measure, stop or step, as the CALIBRATED baseline always has: one measurement a

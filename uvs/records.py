@@ -74,6 +74,7 @@ class Move:
     target_joints: np.ndarray | None = None
     robot_note: str = ""  # what the robot controller did to the command (clipped, out of reach)
     features_note: str = ""  # what the image features chose (thresholds, with a scene)
+    frames: int = 1  # camera frames averaged at rest for ``omega`` (several: a precise measurement)
 
     @property
     def omega_norm(self) -> float:
@@ -90,3 +91,4 @@ class Outcome:
     omega_norm: float
     best_norm: float = float("nan")  # the smallest |omega| seen ...
     best_move: int = 0  # ... and the move that reached it
+    frames: int = 0  # camera frames measured after moves (more than moves when averaging)

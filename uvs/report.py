@@ -10,7 +10,7 @@ from uvs.bench import Trial, summarise
 
 COLUMNS = ("method", "appearance", "noise", "start", "status", "success", "moves", "path_ratio",
            "position_error", "orientation_error", "steady_position_error",
-           "steady_orientation_error")
+           "steady_orientation_error", "frames")
 
 
 def groups(trials: list[Trial]) -> dict[tuple[str, float], list[Trial]]:
@@ -42,7 +42,7 @@ def write_csv(trials: list[Trial], path: Path) -> None:
 
 
 def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> str:
-    head = ["method", "noise px", "runs", "success", "median moves", "p90 moves",
+    head = ["method", "noise px", "runs", "success", "median moves", "p90 moves", "median frames",
             "median path ratio", "median pos. err", "median ori. err (deg)", "stalled",
             "diverged", "lost"]
     if moving:
@@ -53,7 +53,8 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> 
         s = summarise(ts)
         row = [method_label(method, ts), f"{noise:g}",
                str(s["runs"]), f"{100 * s['success']:.0f}%", f"{s['median_moves']:.0f}",
-               f"{s['p90_moves']:.0f}", f"{s['median_path_ratio']:.3f}",
+               f"{s['p90_moves']:.0f}", f"{s['median_frames']:.0f}",
+               f"{s['median_path_ratio']:.3f}",
                f"{s['median_position_error']:.3g}", f"{s['median_orientation_error']:.3g}",
                f"{100 * s['stalled']:.0f}%", f"{100 * s['diverged']:.0f}%",
                f"{100 * s['lost']:.0f}%"]

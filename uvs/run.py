@@ -42,7 +42,9 @@ class RunResult:
     def summary(self) -> str:
         o = self.outcome
         return (f"status: {o.status} ({o.reason})\n"
-                f"moves: {o.moves}\n"
+                f"moves: {o.moves}"
+                + (f" ({o.frames} camera frames: several averaged at rest)"
+                   if o.frames > o.moves else "") + "\n"
                 f"final |omega|: {o.omega_norm:.3g}"
                 + (f" (best {o.best_norm:.3g} at move {o.best_move})"
                    if np.isfinite(o.best_norm) else "") + "\n"
@@ -129,7 +131,7 @@ class Run:
     def interrupt(self, reason: str = "interrupted by the user") -> RunResult:
         c = self.controller
         self.result = self._evaluate(Outcome("interrupted", reason, c.moves, c.norm(),
-                                                    c.best_norm, c.best_move))
+                                             c.best_norm, c.best_move, c.frames))
         return self.result
 
     def _with_truth(self, move: Move) -> Move:

@@ -62,7 +62,8 @@ def result_metadata(result: RunResult) -> dict[str, str]:
     o = result.outcome
     return {"status": o.status, "reason": o.reason, "moves": str(o.moves),
             "omega_norm": f"{o.omega_norm:.6g}", "best_omega_norm": f"{o.best_norm:.6g}",
-            "best_move": str(o.best_move), "position_error": f"{result.position_error:.6g}",
+            "best_move": str(o.best_move), "frames": str(o.frames),
+            "position_error": f"{result.position_error:.6g}",
             "orientation_error_deg": f"{result.orientation_error:.6g}",
             "start_distance": f"{result.start_distance:.6g}",
             "path_length": f"{result.path_length:.6g}"}

@@ -245,7 +245,8 @@ class ServoSpec(Strict):
     fixation_tolerance: Annotated[float, Field(gt=0, le=1)] = 0.003
     lost_grace: Annotated[int, Field(ge=0, le=1000)] = 0
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
-    settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 45
+    settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
+    frames: Annotated[int, Field(ge=1, le=10_000)] = 64
     gain: Annotated[float, Field(gt=0, le=2)] | None = None
     excitation: Annotated[float, Field(ge=0, le=10)] = 0.3
     min_perturbation: Annotated[float, Field(ge=0, le=1)] = 0.0
@@ -412,7 +413,7 @@ class Spec(Strict):
             fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
-            noise_samples=s.noise_samples, settle_moves=s.settle_moves)
+            noise_samples=s.noise_samples, settle_moves=s.settle_moves, frames=s.frames)
 
     def warnings(self) -> list[str]:
         """Problems that do not stop a run: affinely symmetric landmarks for contours."""

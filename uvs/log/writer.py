@@ -175,6 +175,8 @@ class RunLog:
                  "points": [np.asarray(p, float).tolist() for p in move.points]}
         if move.features_note:  # with a scene: the thresholds the tracker chose
             omega["features"] = move.features_note
+        if move.frames > 1:  # a precise measurement: the mean of this many frames at rest
+            omega["frames"] = move.frames
         self._json("/servo/omega", seq, ns, omega)
         jac = move.jacobian
         upd = move.updated_column

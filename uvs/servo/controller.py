@@ -62,4 +62,4 @@ class Controller(ServoLoop):
                 yield from settle(self, self.fixation, reached.reason)
         except Stop as stop:
             self.outcome = Outcome(stop.status, stop.reason, self.moves, self.norm(),
-                                   self.best_norm, self.best_move)
+                                   self.best_norm, self.best_move, self.frames)

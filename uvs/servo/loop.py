@@ -10,6 +10,7 @@ stopping rules; the methods (:mod:`uvs.servo.methods`) decide what to command.
 
 from __future__ import annotations
 
+import dataclasses
 from collections import deque
 from collections.abc import Callable, Generator
 
@@ -66,6 +67,8 @@ class ServoLoop:
         self.axes = tuple(range(actuators.count))  # the servoed actuators
         self.rows = np.zeros(0, int)  # the servoed rows of omega
         self.moves = 0
+        self.frames = 0  # camera frames measured after moves (several at rest when averaging)
+        self.last_frames = 1  # frames averaged in :attr:`last`
         self.jacobian: np.ndarray | None = None
         self.last = Measurement(omega=np.zeros(0))
         self.omega0 = 1.0
@@ -126,11 +129,25 @@ class ServoLoop:
     def norm(self) -> float:
         return float(np.linalg.norm(self.last.omega))
 
+    def precise_frames(self) -> int:
+        """Frames to average for a precise measurement at rest: none to average noise-free;
+        with measured noise as many as bring the noise of the mean to half the tolerance, at
+        most ``frames``."""
+        if self.noise_norm <= 0:
+            return 1
+        wanted = int(np.ceil((2.0 * self.noise_norm / self.config.tolerance) ** 2))
+        return int(min(max(wanted, 1), self.config.frames))
+
+    def floor(self) -> float:
+        """The measurement noise in |omega| of :attr:`last` (its frames averaged)."""
+        return self.noise_norm / float(np.sqrt(self.last_frames))
+
     def move(self, command: np.ndarray, kind: str, axis: int | None = None,
-             update: Update | None = None, note: str = "") -> MoveGen:
+             update: Update | None = None, note: str = "", frames: int = 1) -> MoveGen:
         """Command one motion, measure, let ``update`` refine the estimate, yield the record.
 
         ``update`` returns the actuator whose Jacobian column it changed (-1 for all), or None.
+        ``frames`` > 1 averages that many frames taken at rest after the motion.
         """
         cfg = self.config
         if self.moves >= cfg.max_moves:
@@ -139,11 +156,12 @@ class ServoLoop:
         command = np.asarray(command, float)
         self._actuate(command)
         self.moves += 1
-        meas = self._measure()
+        meas = self._measure_frames(frames)
         self.recovered = False
         if not meas:
             return (yield from self._recover(command, kind, axis, meas))
         self._lost = 0
+        self.last_frames = frames
         if not np.all(np.isfinite(meas.omega)):
             yield self.record(command, kind, axis, meas.omega, None, "omega not finite")
             raise Stop("diverged", f"move {self.moves}: omega is not finite")
@@ -152,9 +170,39 @@ class ServoLoop:
         norm = self.norm()
         if norm < self.best_norm:
             self.best_norm, self.best_move = norm, self.moves
-        yield self.record(command, kind, axis, meas.omega, updated, note)
+        yield self.record(command, kind, axis, meas.omega, updated, note, frames)
         self._check_end(norm)
         return meas
+
+    def rest(self, frames: int) -> MoveGen:
+        """A precise measurement where the camera is: a zero move averaging ``frames``."""
+        return self.move(np.zeros(self.actuators.count), "rest", frames=frames,
+                         note=f"{frames} frames averaged at rest")
+
+    def _measure_frames(self, frames: int) -> Measurement:
+        """One measurement, or the mean of ``frames`` taken at rest (noise / sqrt(frames)).
+
+        A frame in which a landmark could not be measured is left out of the mean; when fewer
+        than half of the frames were measured, the measurement fails with the last reason.
+        """
+        first = self._measure()
+        self.frames += 1
+        if frames <= 1 or not first:
+            return first
+        samples, failed = [first], first
+        for _ in range(frames - 1):
+            again = self._measure()
+            self.frames += 1
+            if again and again.omega.shape == first.omega.shape:
+                samples.append(again)
+            elif not again:
+                failed = again
+        if 2 * len(samples) < frames:
+            return dataclasses.replace(failed, reason=f"{failed.reason} ({frames - len(samples)} "
+                                       f"of {frames} frames at rest)")
+        return dataclasses.replace(
+            first, omega=np.mean([m.omega for m in samples], axis=0),
+            fixation_point=np.mean([m.fixation_point for m in samples], axis=0))
 
     def _recover(self, command: np.ndarray, kind: str, axis: int | None,
                  meas: Measurement) -> MoveGen:
@@ -172,7 +220,7 @@ class ServoLoop:
                           f"undo: {meas.reason}")
         if not back:
             raise Stop("lost", f"move {self.moves}: {back.reason} (undo failed)")
-        self.last, self.recovered = back, True
+        self.last, self.recovered, self.last_frames = back, True, 1
         return back
 
     def _check_end(self, norm: float) -> None:
@@ -191,12 +239,12 @@ class ServoLoop:
             raise Stop("diverged", f"move {self.moves}: |omega| = {norm:.3g} exceeds "
                        f"{cfg.divergence_factor:g} x its initial {self.omega0:.3g}")
 
-    def record(self, command, kind, axis, omega, updated, note) -> Move:
+    def record(self, command, kind, axis, omega, updated, note, frames: int = 1) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
         axes = self.axes if jac is not None else ()
         return Move(move=self.moves, kind=kind, command=command.copy(), omega=omega.copy(),
                     step_limit=self.step_limit.copy(), axis=axis, jacobian=jac,
-                    jacobian_axes=axes, updated_column=updated, note=note)
+                    jacobian_axes=axes, updated_column=updated, note=note, frames=frames)
 
     @property
     def stalled_cycles(self) -> int:

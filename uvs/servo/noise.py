@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 NOISE_MARGIN = 10.0  # a deliberate move's effect should be this many times the noise
-SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 2)): Robbins-Monro
+SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 1)): Robbins-Monro
 
 
 @dataclass(frozen=True)
@@ -49,4 +49,4 @@ def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,
 
 def settle_gain(k: int) -> float:
     """Gain of the k-th averaging move at the noise floor (stochastic approximation)."""
-    return min(1.0, SETTLE_GAIN / (k + 2.0))
+    return min(1.0, SETTLE_GAIN / (k + 1.0))

@@ -8,27 +8,41 @@ from collections.abc import Iterator
 import numpy as np
 
 from uvs.records import Move
+from uvs.servo import noise
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop, Stop
-from uvs.servo.noise import settle_gain
 from uvs.servo.sweep import calibrate
+
+OFF_FLOOR = 3.0  # an averaged |omega| this many times its own noise is an error to correct
 
 
 def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
-    """At the noise floor: a fresh calibration sweep, then ``settle_moves`` steps of gain
-    min(1, SETTLE_GAIN / (k + 2)) with it: stochastic approximation, so the camera ends at
-    the average of the noisy corrections (pose noise down by about sqrt(k)) instead of at
-    one noisy sample."""
+    """At the single-frame noise floor: a fresh calibration sweep of averaged measurements,
+    then steps measured by averaging frames at rest (``precise_frames``).
+
+    While the averaged |omega| stands more than OFF_FLOOR times out of its own noise the
+    step corrects it in full (least squares damped by that noise); once it is within, the
+    k-th of ``settle_moves`` averaging steps has gain min(1, 2 / (k + 1)) (Robbins-Monro), so
+    the camera ends at the average of the last corrections. Fixation is folded into each
+    step. The stall rule still applies."""
     loop.settling = True
     assert loop.jacobian is not None
-    # a fresh, noise-robust estimate first: the one that brought the camera here was
-    # built from noisy steps (measured: broyden with contours at 0.5 px, 100 starts,
-    # fig3a 97% -> 100%, fig3b 89% -> 97%)
-    jac = (yield from calibrate(loop, 1.0)).copy()
-    for k in range(loop.config.settle_moves):
-        yield from fixation.fixate(loop)
+    frames = loop.precise_frames()
+    # a fresh estimate first: the one that brought the camera here was built from noisy
+    # single-frame steps
+    jac = (yield from calibrate(loop, 1.0, frames=frames)).copy()
+    scale = loop.perturbation[list(loop.axes)]
+    k = 0
+    while k < loop.config.settle_moves:
         rows = loop.rows
-        step = -np.linalg.pinv(jac[rows]) @ loop.last.omega[rows]  # undamped: averaged
-        step = loop.limit(step * settle_gain(k))
-        yield from loop.move(loop.command(step), "step", note="settle")
-    raise Stop("converged", f"{reason}; then {loop.config.settle_moves} averaging moves")
+        floor = loop.floor()
+        step = noise.solve(jac[rows], loop.last.omega[rows], scale, floor)
+        if np.linalg.norm(loop.last.omega[rows]) <= OFF_FLOOR * floor:
+            step = step * noise.settle_gain(k)
+            k += 1
+        cmd, _ = fixation.step_command(loop, loop.limit(step), jac)
+        yield from loop.move(cmd, "step", note="settle", frames=frames)
+        loop.end_cycle()
+    raise Stop("converged", f"{reason}; then {loop.config.settle_moves} averaging moves of "
+               f"{frames} frames each (|omega| within {OFF_FLOOR:g} x the noise of the mean "
+               f"{loop.floor():.3g})")

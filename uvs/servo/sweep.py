@@ -41,8 +41,8 @@ def perturbation_size(loop: ServoLoop, axis: int, column: np.ndarray | None = No
     return min(max(size, floor), spec_size)
 
 
-def calibrate(loop: ServoLoop, sign: float = 1.0,
-              scale: float = 1.0) -> Generator[Move, None, np.ndarray]:
+def calibrate(loop: ServoLoop, sign: float = 1.0, scale: float = 1.0,
+              frames: int = 1) -> Generator[Move, None, np.ndarray]:
     """Deliberate moves along each servoed axis in turn; returns the (rows, k) Jacobian.
 
     Moves are chained (each column from consecutive measurements); ``sign`` alternates
@@ -51,10 +51,16 @@ def calibrate(loop: ServoLoop, sign: float = 1.0,
     twice as much (up to its step limit), past where it started, and the column is taken
     from that larger move: a column below the noise is noise, and alternating signs keep
     the camera within a third of the last move of its start.
+
+    ``frames`` > 1 averages that many frames at rest for every measurement of the sweep (the
+    first one too, by a zero move where the last measurement averaged fewer): the noise of a
+    column falls by sqrt(frames), so the moves that stand out of it are that much smaller.
     """
     n = loop.last.omega.size
     jac = np.zeros((n, len(loop.axes))) if loop.jacobian is None else loop.jacobian.copy()
     loop.jacobian = jac
+    if loop.last_frames < frames:
+        yield from loop.rest(frames)
     for col, j in enumerate(loop.axes):
         delta = sign * loop.perturbation[j] * scale
         total = 0.0
@@ -68,9 +74,9 @@ def calibrate(loop: ServoLoop, sign: float = 1.0,
 
             cmd = np.zeros(loop.actuators.count)
             cmd[j] = delta
-            yield from loop.move(cmd, "calibration", axis=j, update=update)
+            yield from loop.move(cmd, "calibration", axis=j, update=update, frames=frames)
             effect = float(np.linalg.norm((loop.last.omega - before)[loop.rows]))
-            if effect >= NOISE_MARGIN * loop.noise_norm \
+            if effect >= NOISE_MARGIN * loop.floor() \
                     or abs(total - 2 * delta) > loop.step_limit[j]:
                 break
             delta *= -2.0  # back past the start: the excursion stays a third of the move

@@ -45,7 +45,7 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     cfg = c.config
     scale = c.perturbation[list(c.axes)]
     yield from fix.fixate(c)
-    jac = yield from calibrate(c, 1.0, INITIAL_SWEEP)
+    jac = yield from calibrate(c, 1.0, INITIAL_SWEEP, c.precise_frames())
     k = len(c.axes)
     turn, sign, rejected, trust = 0, 1.0, 0, 1.0
     while True:
@@ -53,7 +53,7 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         stalled = c.stalled_cycles in (STALL_RECALIBRATE, 2 * STALL_RECALIBRATE)
         if rejected >= 3 or stalled or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
             sign = -sign
-            jac = yield from calibrate(c, sign, error_scale(c))
+            jac = yield from calibrate(c, sign, error_scale(c), c.precise_frames())
             rejected, trust = 0, 1.0
         step = c.limit(gain(c) * c.solve(jac))
         reach = float(np.max(np.abs(step) / c.step_limit[list(c.axes)]))

@@ -26,7 +26,7 @@ def calibration(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         yield from fix.fixate(c)
         if jac is None or c.noise_norm == 0 or c.norm() > NOISE_MARGIN * c.noise_norm:
             scale = error_scale(c) if c.noise_norm == 0 else 1.0
-            jac = yield from calibrate(c, sign, scale)
+            jac = yield from calibrate(c, sign, scale, c.precise_frames())
             sign = -sign
         cmd, _fix_part = fix.step_command(c, c.limit(c.solve(jac)), jac)
         yield from c.move(cmd, "step")

@@ -1,0 +1,117 @@
+"""With measurement noise: precise measurements average frames at rest, sweeps and settling use
+them, and a noisy run ends close to its target on a short path."""
+
+import numpy as np
+import pytest
+
+from uvs.bench import random_starts, with_method
+from uvs.records import Actuators, Measurement
+from uvs.run import Run
+from uvs.servo import Controller, ServoConfig
+from uvs.servo.loop import ServoLoop
+from uvs.spec import load_spec
+
+
+class NoisyPlant:
+    """omega = A x + noise: a linear, well-conditioned plant of three axes."""
+
+    def __init__(self, noise: float, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+        self.a = np.vstack([np.eye(3), 0.5 * np.eye(3)])
+        self.x = np.array([0.8, -0.6, 0.5])
+        self.noise, self.calls = noise, 0
+        self.fails = lambda call: False  # which calls see no landmark
+
+    def measure(self) -> Measurement:
+        self.calls += 1
+        if self.fails(self.calls):
+            return Measurement(np.zeros(0), ok=False, reason="a frame without the landmark")
+        return Measurement(self.a @ self.x + self.rng.normal(0.0, self.noise, 6))
+
+    def actuate(self, cmd: np.ndarray) -> None:
+        self.x = self.x + cmd
+
+
+ACTS = Actuators(names=("a", "b", "c"), kinds=("translation",) * 3)
+
+
+def _loop(plant: NoisyPlant, **cfg) -> ServoLoop:
+    loop = ServoLoop(plant.measure, plant.actuate, ACTS, ServoConfig(**cfg))
+    loop.begin()
+    return loop
+
+
+def test_frames_at_rest_average_the_noise_down():
+    plant = NoisyPlant(0.01)
+    loop = _loop(plant, noise_samples=10)
+    spread = []
+    for _ in range(40):
+        list(loop.rest(16))
+        spread.append(loop.last.omega)
+    # the mean of 16 frames: its noise a quarter of one frame's (within sampling error)
+    per_entry = np.std(spread, axis=0, ddof=1)
+    assert np.all(per_entry < 0.01 / 4 * 1.5) and np.all(per_entry > 0.01 / 4 / 1.5)
+    assert loop.last_frames == 16 and loop.floor() == pytest.approx(loop.noise_norm / 4)
+    assert loop.moves == 40 and loop.frames == 40 * 16
+
+
+def test_a_frame_that_fails_is_left_out_of_the_mean():
+    plant = NoisyPlant(0.01)
+    loop = _loop(plant, noise_samples=3, lost_grace=5)
+    plant.fails = lambda call: call % 5 == 0  # one frame in five shows no landmark
+    assert len(list(loop.rest(16))) == 1
+    assert loop.last and loop.last_frames == 16 and loop.frames == 16
+    first = plant.calls + 1
+    plant.fails = lambda call: first < call < first + 16  # all but the rest's first frame fail
+    failed, undo = list(loop.rest(16))
+    assert np.all(np.isnan(failed.omega)) and undo.kind == "recover"
+    assert "(15 of 16 frames at rest)" in failed.note
+
+
+def test_precise_frames_follow_the_noise_and_the_tolerance():
+    quiet = _loop(NoisyPlant(0.0))
+    assert quiet.precise_frames() == 1  # nothing to average noise-free
+    noisy = _loop(NoisyPlant(1e-3), tolerance=1e-3, frames=64)
+    # (2 x noise / tolerance)^2 frames bring the noise of the mean to half the tolerance
+    assert 1 < noisy.precise_frames() < 64
+    assert _loop(NoisyPlant(0.1), tolerance=1e-3, frames=64).precise_frames() == 64
+
+
+@pytest.mark.parametrize("method", ["calibration", "broyden"])
+def test_a_noisy_plant_settles_near_its_target(method):
+    plant = NoisyPlant(0.01, seed=3)
+    cfg = ServoConfig(method=method, perturbation_translation=0.05, step_translation=0.5,
+                      tolerance=1e-4, max_moves=400, frames=64)
+    c = Controller(plant.measure, plant.actuate, ACTS, cfg)
+    moves = list(c.run())
+    assert c.outcome.status == "converged", c.outcome
+    # one frame's noise in x is 0.01 / |A column| ~ 0.009; averaged and settled, far below
+    assert np.linalg.norm(plant.x) < 0.003
+    assert c.outcome.frames > c.outcome.moves  # frames at rest were averaged ...
+    assert {m.frames for m in moves if m.note == "settle"} == {64}  # ... for every settle step
+    assert any(m.kind == "rest" for m in moves)
+
+
+def test_noise_free_runs_average_nothing(experiments):
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    run = Run(spec, render=False)
+    moves = list(run.moves())
+    assert all(m.frames == 1 for m in moves) and not any(m.kind == "rest" for m in moves)
+    assert run.result.outcome.frames == run.result.outcome.moves
+
+
+@pytest.mark.slow
+def test_noise_costs_a_short_path(experiments):
+    # fig3a, points at 0.5 px, 8 seeded starts: close, on a short path, in few moves
+    # (benchmarks/servo_methods.py measures this over 200 starts)
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    starts = random_starts(spec, 8, rng=spec.seed)
+    ratios, moves = [], []
+    for start in starts:
+        run = Run(with_method(spec, "broyden"), render=False, start2world=start, pixel_noise=0.5)
+        list(run.moves())
+        result = run.result
+        assert result.success(0.02), result.summary()
+        ratios.append(result.path_ratio)
+        moves.append(result.outcome.moves)
+    assert np.median(ratios) < 2.0 and np.median(moves) < 80
