@@ -182,7 +182,7 @@ def make_scene(spec: Spec, pixel_noise: float | None = None, projection: str | N
                  bounded=spec.camera.field_of_view == "bounded", rng=spec.seed,
                  features=features or spec.features, blur=spec.camera.blur,
                  grey_noise=spec.camera.grey_noise, appearance=spec.appearance,
-                 look=look_of(spec))
+                 look=look_of(spec), target_frames=spec.camera.target_frames)
 
 
 def look_of(spec: Spec) -> Look | None:

@@ -28,7 +28,8 @@ class Scene:
                  target2world: np.ndarray, pixel_noise: float = 0.0,
                  bounded: bool = False, rng: np.random.Generator | int | None = None,
                  features: str = "points", blur: float = 0.0, grey_noise: float = 0.0,
-                 appearance: str = "affine", look: Look | None = None):
+                 appearance: str = "affine", look: Look | None = None,
+                 target_frames: int = 1):
         self.landmarks = list(landmarks)
         self.intrinsics = intrinsics
         self.pixel_noise = pixel_noise
@@ -51,7 +52,7 @@ class Scene:
         self.camera = Camera(look, self.landmarks, target2world, self.canvas) \
             if look is not None and features == "contours" else None
         if features == "contours":
-            self.target_image = self.camera_image(target2world)
+            self.target_image = self.target_view(target2world, target_frames, look)
             inset = (self.pad, self.pad, self.pad + w, self.pad + h)
             if self.camera is not None:  # a realistic scene: landmarks tracked by windows
                 marks = self.camera.designations(self.landmarks, target2world, self.canvas)
@@ -59,6 +60,20 @@ class Scene:
             else:
                 self.contours = ContourFeatures(self.target_image, len(self.landmarks), w,
                                                 inset, bounded=True, appearance=appearance)
+
+    def target_view(self, target2world: np.ndarray, frames: int,
+                    look: Look | None) -> np.ndarray:
+        """The target image as a user would teach it: with image noise (vertex jitter, grey
+        noise, exposure flicker) the mean of ``frames`` frames at the target, so that the
+        servo does not aim at one frame's noise; noise-free, one frame."""
+        noisy = self.pixel_noise > 0 or self.grey_noise > 0 or \
+            (look is not None and look.flicker > 0)
+        if frames <= 1 or not noisy:
+            return self.camera_image(target2world)
+        total = np.zeros((self.canvas.height, self.canvas.width))
+        for _ in range(frames):
+            total += self.camera_image(target2world)
+        return np.rint(total / frames).astype(np.uint8)
 
     def camera_image(self, cam2world: np.ndarray) -> np.ndarray:
         """What the camera records (on the padded canvas): vertex jitter, blur, grey noise;

@@ -53,6 +53,8 @@ class CameraSpec(Strict):
     pixel_noise: Annotated[float, Field(ge=0, le=100)] = 0.0  # px, standard deviation
     blur: Annotated[float, Field(ge=0, le=20)] = 0.0  # px, Gaussian sigma
     grey_noise: Annotated[float, Field(ge=0, le=255)] = 0.0  # grey levels, standard deviation
+    # contours with image noise: frames averaged to record the target view (the teach-in)
+    target_frames: Annotated[int, Field(ge=1, le=10_000)] = 256
     distortion: tuple[Coefficient, Coefficient, Coefficient, Coefficient, Coefficient] = \
         (0.0, 0.0, 0.0, 0.0, 0.0)  # OpenCV k1, k2, p1, p2, k3 (the truth: never told the servo)
 
