@@ -310,7 +310,9 @@ class ServoLoop:
         """Adaptive step limits from an axis' estimated column."""
         self.limits.adapt(axis, float(np.linalg.norm(column[self.rows])))
 
-    def solve(self, jac: np.ndarray) -> np.ndarray:
-        """``-pinv(L) omega`` on the servoed rows, damped by the measured noise."""
+    def solve(self, jac: np.ndarray, damping: float | None = None) -> np.ndarray:
+        """``-pinv(L) omega`` on the servoed rows, damped by ``damping`` (default: the
+        single-frame measured noise)."""
         return noise.solve(jac[self.rows], self.last.omega[self.rows],
-                           self.perturbation[list(self.axes)], self.noise_norm)
+                           self.perturbation[list(self.axes)],
+                           self.noise_norm if damping is None else damping)

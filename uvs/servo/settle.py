@@ -31,13 +31,10 @@ def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
     # a fresh estimate first: the one that brought the camera here was built from noisy
     # single-frame steps
     jac = (yield from calibrate(loop, 1.0, frames=frames)).copy()
-    scale = loop.perturbation[list(loop.axes)]
     k = 0
     while k < loop.config.settle_moves:
-        rows = loop.rows
-        floor = loop.floor()
-        step = noise.solve(jac[rows], loop.last.omega[rows], scale, floor)
-        if np.linalg.norm(loop.last.omega[rows]) <= OFF_FLOOR * floor:
+        step = loop.solve(jac, damping=loop.floor())  # damped by the noise of the mean
+        if np.linalg.norm(loop.last.omega[loop.rows]) <= OFF_FLOOR * loop.floor():
             step = step * noise.settle_gain(k)
             k += 1
         cmd, _ = fixation.step_command(loop, loop.limit(step), jac)
