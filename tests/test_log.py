@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from uvs.cli import main
 from uvs.geometry import quaternion
 from uvs.log import RunLog, read_log, repair
+from uvs.log.schemas import FLUSH_EVERY
 from uvs.records import Move
 from uvs.run import Run
 from uvs.session import logged_run
@@ -91,11 +92,15 @@ def test_quaternion_matches_scipy():
 
 
 KILL_SCRIPT = """
-import os, signal, sys
+import os, signal, sys, time
 from pathlib import Path
+from uvs.log import RunLog
 from uvs.session import logged_run
 from uvs.spec import load_spec
 spec, text = load_spec(sys.argv[1])
+if sys.argv[4] == "slow":  # every chunk still in flight when the next moves are made
+    write_chunk = RunLog._write_chunk
+    RunLog._write_chunk = lambda self: (time.sleep(0.5), write_chunk(self))
 def hook(move):
     if move.move == int(sys.argv[3]):
         os.kill(os.getpid(), signal.SIGKILL)
@@ -103,15 +108,19 @@ logged_run(spec, text, Path(sys.argv[2]), on_move=hook)
 """
 
 
-def test_sigkill_leaves_a_recoverable_log(tmp_path):
+@pytest.mark.parametrize("flush", ["fast", "slow"])
+def test_sigkill_leaves_a_recoverable_log(tmp_path, flush):
     path, kill_at = tmp_path / "killed.mcap", 47
     proc = subprocess.run([sys.executable, "-c", KILL_SCRIPT,
                            str(ROOT / "experiments/fig3a-perturbation.yaml"),
-                           str(path), str(kill_at)], capture_output=True)
-    assert proc.returncode == -signal.SIGKILL
+                           str(path), str(kill_at), flush], capture_output=True)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()
     data = read_log(path)
     assert data.truncated
-    assert len(data.moves) >= kill_at - 10
+    # moves 0..kill_at were made; at most the chunk in flight and the moves after it are lost
+    assert len(data.moves) >= kill_at + 1 - 2 * FLUSH_EVERY
+    if flush == "slow":  # the worst case: the chunk of moves 30-39 was still being written
+        assert len(data.moves) == 30
     assert data.spec_text.startswith("#")
     out = CliRunner().invoke(main, ["replay", str(path), "--out", str(tmp_path / "f"),
                                     "--repair", str(tmp_path / "fixed.mcap")])

@@ -12,7 +12,10 @@ from scipy.spatial.transform import Rotation
 from uvs.geometry import quaternion
 
 SIM_STEP_NS = 100_000_000  # simulated time per move: 0.1 s
-FLUSH_EVERY = 10  # moves per chunk at most: a killed run loses at most the last 10
+# Moves per chunk at most. A chunk is written on a background thread while the next moves run,
+# so a killed run loses at most the last 2 * FLUSH_EVERY moves: the chunk in flight and those
+# after it (the next flush waits for the one in flight).
+FLUSH_EVERY = 10
 
 
 def obj(props: dict[str, Any]) -> dict[str, Any]:

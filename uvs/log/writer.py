@@ -137,8 +137,14 @@ class RunLog:
 
     def _flush(self) -> None:
         self._end_flush()  # at most one chunk in flight
-        self._flushing = self._flusher.submit(self._writer.flush)
+        self._flushing = self._flusher.submit(self._write_chunk)
         self._since_flush = 0
+
+    def _write_chunk(self) -> None:
+        """On the flush thread: the chunk out of the writer and out of the file's buffer, so a
+        SIGKILL after this returns loses none of it (a small chunk could wait in the buffer)."""
+        self._writer.flush()
+        self._stream.flush()
 
     def write_scene(self, landmarks: list[np.ndarray], target_image: np.ndarray | None,
                     target_points: list[np.ndarray] | None = None) -> None:
