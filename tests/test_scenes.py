@@ -101,3 +101,44 @@ def test_a_target_view_that_cannot_be_recorded_exits_2(tmp_path):
     out = CliRunner().invoke(main, ["run", str(spec), "--log", str(tmp_path / "d.mcap")])
     assert out.exit_code == 2 and isinstance(out.exception, SystemExit), out.output
     assert "landmark 0" in out.output
+
+
+def _touching(lm: Landmark, grey_albedo: float, overlap_px: float):
+    """A frame with ``lm`` and a triangle of its own size whose tip overlaps the landmark's
+    first vertex by ``overlap_px``, of albedo ``grey_albedo``; and a camera for the landmark
+    alone."""
+    uv = lm.vertices * INTR.focal_length + INTR.principal_point
+    centre = uv.mean(axis=0)
+    out = (uv[0] - centre) / np.linalg.norm(uv[0] - centre)
+    side = np.array([-out[1], out[0]])
+    tip = uv[0] - overlap_px * out
+    tri = np.array([tip, tip + 70 * out + 30 * side, tip + 70 * out - 30 * side])
+    other = Landmark((tri - INTR.principal_point) / INTR.focal_length,
+                     transform(np.eye(3), [0.0, 0.0, 1.0]))
+    both = Camera(Look(albedo=(1.0, grey_albedo), level=20.0, seed=0), [lm], np.eye(4), INTR)
+    alone = Camera(Look(albedo=(1.0,), level=20.0, seed=0), [lm], np.eye(4), INTR)
+    return both.frame([lm, other], np.eye(4), INTR, gain=1.0), alone
+
+
+@pytest.mark.parametrize("albedo", [1.0, 0.8])  # the same grey as the landmark, and darker
+def test_a_region_touching_the_landmark_is_split_off(albedo):
+    lm = _landmark([300.0, 230.0])
+    frame, alone = _touching(lm, albedo, 2.0)
+    tracker = TrackedContours(alone.frame([lm], np.eye(4), INTR, gain=1.0),
+                              alone.designations([lm], np.eye(4), INTR), 640)
+    for search in ("whole image", "tracked"):  # the first frame, then from its region
+        meas = tracker.measure(frame)
+        assert meas, f"{search}: {meas.reason}"
+        # the landmark has not moved: omega is the identity's, up to the few pixels at the tip
+        assert np.abs(meas.omega).max() < 0.01, (search, meas.omega)
+    assert "cut" in tracker.note
+
+
+def test_a_brighter_region_touching_the_landmark_is_cut_off():
+    lm = _landmark([300.0, 230.0])
+    frame, alone = _touching(lm, 1.2, 12.0)  # overlaps a wide stretch: no neck to split
+    tracker = TrackedContours(alone.frame([lm], np.eye(4), INTR, gain=1.0),
+                              alone.designations([lm], np.eye(4), INTR), 640)
+    meas = tracker.measure(frame)
+    assert meas, meas.reason
+    assert np.abs(meas.omega).max() < 0.02, meas.omega

@@ -33,6 +33,7 @@ class Region:
     box: tuple[int, int, int, int] = (0, 0, 0, 0)  # x0, y0, x1, y1 of ``near``, px
     near: np.ndarray | None = None  # the component and its MARGIN border, as a 0/1 mask
     contrast: float = 0.0  # |foreground - background| grey, where the tracker measured it
+    grey: float = float("nan")  # the foreground's median grey, where the tracker measured it
 
     @cached_property
     def whitened(self) -> np.ndarray:

@@ -34,6 +34,11 @@ BACKGROUND_SIGMA = 3.0  # px: how far the background under an edge is filled in 
 MAX_SIGNATURE = 4.0  # log-signature distance above which a candidate is not the landmark
 # (perspective at close range bends the affine invariants: a true match reaches 2 to 3;
 # other shapes measured 5 to 12)
+AMBIGUOUS = 1.15  # a second candidate scoring under this times the best: cannot tell them apart
+CLEAR = 1.0  # a tracked match scoring under this is not looked at again with splitting
+NECK = 3  # px: regions joined by a neck narrower than twice this are split
+CUT_FRACTION = 0.1  # a touching region this far past the landmark's grey, as a fraction of
+CUT_LEAST = 6.0  # its contrast (but at least this many grey levels), is split off
 MARGIN_FRACTION = 0.75  # the search window: the previous box grown by this of its size ...
 MARGIN_PX = 40  # ... and at least this
 
@@ -58,9 +63,15 @@ def _signature_distance(a: Region, b: Region) -> float:
 def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
                 frame: tuple[int, int, int, int],
                 areas: tuple[float, float] = (MIN_AREA, np.inf),
-                level: float | None = None) -> tuple[list[Region], float]:
+                level: float | None = None, cut: float | None = None, neck: int = 0
+                ) -> tuple[list[Region], float]:
     """Regions of the landmark's polarity in ``box`` of ``image`` whose pixel count lies in
-    ``areas``, and the threshold used: ``level``, or Otsu's on the box's histogram."""
+    ``areas``, and the threshold used: ``level``, or Otsu's on the box's histogram.
+
+    Two ways to split off a region that touches the landmark: ``cut`` leaves out pixels beyond
+    it on the far side from the threshold (brighter than it, for a bright landmark), for a
+    neighbour of another grey; ``neck`` (px) separates regions joined by a neck narrower than
+    twice it, for a neighbour of the same grey, and gives the other side no weight."""
     x0, y0, x1, y1 = box
     crop = image[y0:y1, x0:x1]
     if crop.size < 16:
@@ -69,6 +80,10 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
     if level is None:
         level, _ = cv2.threshold(smooth, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     mask = (smooth > level) if bright else (smooth < level)
+    if cut is not None:
+        mask &= (smooth < cut) if bright else (smooth > cut)
+    if neck:
+        mask = _split_necks(mask, neck)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     kernel = np.ones((2 * EDGE + 1, 2 * EDGE + 1), np.uint8)
     wide = np.ones((4 * EDGE + 1, 4 * EDGE + 1), np.uint8)
@@ -101,6 +116,9 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
         span = np.where(np.abs(fg - local) < 1.0, np.sign(fg - bg) or 1.0, fg - local)
         weights = np.clip((grey - local) / span, 0.0, 1.0) * near
         weights[inner] = 1.0  # inside is the landmark, whatever its texture or noise
+        if neck:  # what was split off is not the landmark's edge
+            sub = labels[by0:by1, bx0:bx1]
+            weights[(sub > 0) & (sub != i)] = 0.0
         m = image_moments(weights, origin=(float(x0 + bx0), float(y0 + by0)))
         if m.area < MIN_AREA:
             continue
@@ -108,8 +126,30 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
                    or y0 + cy + ch >= frame[3])
         box_i = (int(x0 + cx - EDGE), int(y0 + cy - EDGE), int(x0 + cx + cw + EDGE),
                  int(y0 + cy + ch + EDGE))
-        out.append(Region(m, bool(touches), box_i, None, abs(fg - bg)))
+        out.append(Region(m, bool(touches), box_i, None, abs(fg - bg), fg))
     return out, float(level)
+
+
+def _clear(found: list[Region], ref: Region, expect: float | None) -> bool:
+    """A tracked landmark's best candidate matches closely (score under CLEAR) and no other
+    comes near it."""
+    scores = sorted(TrackedContours._score(ref, c, True, expect) for c in found)
+    return bool(scores) and scores[0] < CLEAR and (len(scores) == 1 or
+                                                   scores[1] > AMBIGUOUS * scores[0] + 0.05)
+
+
+def _split_necks(mask: np.ndarray, neck: int) -> np.ndarray:
+    """``mask`` with regions that an erosion by ``neck`` px separates cut apart: the cores left
+    by the erosion grow back within the mask, and a pixel next to another core's is left out.
+    Slivers thinner than twice ``neck`` that hold no core are dropped."""
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * neck + 1, 2 * neck + 1))
+    _, seeds = cv2.connectedComponents(cv2.erode(mask.astype(np.uint8), disk), connectivity=8)
+    grown = seeds.astype(np.float32)
+    square = np.ones((3, 3), np.uint8)
+    for _ in range(neck + 1):
+        grown = np.where(mask & (grown == 0), cv2.dilate(grown, square), grown)
+    border = (cv2.dilate(grown, square) != grown) & (grown > 0)
+    return (grown > 0) & ~border
 
 
 class TrackedContours:
@@ -162,26 +202,36 @@ class TrackedContours:
             box = (0, 0, image.shape[1], image.shape[0]) if prev is None else \
                 self._grow(prev.box, image.shape, MARGIN_FRACTION, MARGIN_PX)
             ref_area = (prev or track.target).moments.area
+            # as thresholded, and with touching regions split off (by a cut just beyond the
+            # landmark's own grey, and at narrow necks); what matches best is kept
             if prev is None:  # the whole image, whose histogram is mostly background: try
                 # thresholds between the target view's landmark and surround greys (scaled by
-                # the change of overall brightness) and Otsu's, and keep what matches best
-                best: tuple[float, list[Region], float] | None = None
-                for level_try in self._levels(track, gain):
-                    found, used = _candidates(image, box, track.bright, self.frame,
-                                              (ref_area / 8.0, ref_area * 8.0), level_try)
-                    top = min((self._score(track.target, c, False, track.contrast * gain)
-                               for c in found), default=np.inf)
-                    if best is None or top < best[0]:
-                        best = (top, found, used)
-                assert best is not None
-                _top, cands, level = best
+                # the change of overall brightness) and Otsu's
+                cut = self._cut(track, track.inside * gain, track.contrast * gain)
+                trials = [(lv, c) for lv in self._levels(track, gain) for c in (None, cut)]
+                areas = (ref_area / 8.0, ref_area * 8.0)
             else:
-                cands, level = _candidates(image, box, track.bright, self.frame,
-                                           (ref_area / 3.0, ref_area * 3.0))
-            track.threshold = level
-            notes.append(f"L{i} threshold {level:.0f}")
+                cut = self._cut(track, prev.grey, prev.contrast)
+                trials = [(None, None), (None, cut)]
+                areas = (ref_area / 3.0, ref_area * 3.0)
             ref = prev or track.target
             expect = None if prev is not None else track.contrast * gain
+            best: tuple[float, list[Region], float, float | None] | None = None
+            for level_try, cut_try in trials:
+                if prev is not None and cut_try is not None and best is not None \
+                        and _clear(best[1], ref, expect):
+                    continue  # tracked, and clear as thresholded: nothing to split off
+                found, used = _candidates(image, box, track.bright, self.frame, areas,
+                                          level_try, cut_try, 0 if cut_try is None else NECK)
+                top = min((self._score(ref, c, prev is not None, expect) for c in found),
+                          default=np.inf)
+                if best is None or top < best[0]:
+                    best = (top, found, used, cut_try)
+            assert best is not None
+            _top, cands, level, used_cut = best
+            track.threshold = level
+            notes.append(f"L{i} threshold {level:.0f}"
+                         + ("" if used_cut is None else f" cut {used_cut:.0f}"))
             scored = sorted((self._score(ref, c, prev is not None, expect), j)
                             for j, c in enumerate(cands))
             if not scored or scored[0][0] > MAX_SIGNATURE + (2.0 if prev else 0.0):
@@ -189,7 +239,7 @@ class TrackedContours:
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: no region "
                                    f"in its window matches it (threshold {level:.0f}, "
                                    f"{len(cands)} candidate(s))")
-            if len(scored) > 1 and scored[1][0] < 1.15 * scored[0][0] + 0.05:
+            if len(scored) > 1 and scored[1][0] < AMBIGUOUS * scored[0][0] + 0.05:
                 self._lost()
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i} cannot be "
                                    f"told apart from another region (scores {scored[0][0]:.2f}"
@@ -230,6 +280,13 @@ class TrackedContours:
         """A failed frame: the next one searches the whole image again."""
         for track in self.tracks:
             track.previous = None
+
+    @staticmethod
+    def _cut(track: Track, grey: float, contrast: float) -> float:
+        """The grey beyond which a region touching the landmark is not the landmark: a
+        fraction of its contrast past its own grey, on the far side from its surroundings."""
+        margin = max(CUT_FRACTION * contrast, CUT_LEAST)
+        return grey + margin if track.bright else grey - margin
 
     @staticmethod
     def _levels(track: Track, gain: float) -> list[float | None]:
