@@ -103,18 +103,18 @@ def test_a_target_view_that_cannot_be_recorded_exits_2(tmp_path):
     assert "landmark 0" in out.output
 
 
-def _touching(lm: Landmark, grey_albedo: float, overlap_px: float):
+def _touching(lm: Landmark, grey_albedo: float, overlap_px: float, depth: float = 1.0):
     """A frame with ``lm`` and a triangle of its own size whose tip overlaps the landmark's
-    first vertex by ``overlap_px``, of albedo ``grey_albedo``; and a camera for the landmark
-    alone."""
+    first vertex by ``overlap_px``, of albedo ``grey_albedo`` (at ``depth``: nearer than the
+    landmark's 1 hides it); and a camera for the landmark alone."""
     uv = lm.vertices * INTR.focal_length + INTR.principal_point
     centre = uv.mean(axis=0)
     out = (uv[0] - centre) / np.linalg.norm(uv[0] - centre)
     side = np.array([-out[1], out[0]])
     tip = uv[0] - overlap_px * out
     tri = np.array([tip, tip + 70 * out + 30 * side, tip + 70 * out - 30 * side])
-    other = Landmark((tri - INTR.principal_point) / INTR.focal_length,
-                     transform(np.eye(3), [0.0, 0.0, 1.0]))
+    other = Landmark((tri - INTR.principal_point) / INTR.focal_length * depth,
+                     transform(np.eye(3), [0.0, 0.0, depth]))
     both = Camera(Look(albedo=(1.0, grey_albedo), level=20.0, seed=0), [lm], np.eye(4), INTR)
     alone = Camera(Look(albedo=(1.0,), level=20.0, seed=0), [lm], np.eye(4), INTR)
     return both.frame([lm, other], np.eye(4), INTR, gain=1.0), alone
@@ -142,3 +142,20 @@ def test_a_brighter_region_touching_the_landmark_is_cut_off():
     meas = tracker.measure(frame)
     assert meas, meas.reason
     assert np.abs(meas.omega).max() < 0.02, meas.omega
+
+
+def test_another_shape_whose_signature_passes_is_refused_by_its_shape():
+    """The landmark is not in the frame; a cousin (one vertex 40% further out) is. Its moment
+    signature is within the bound, but mapped by the estimate the landmark's shape misses
+    part of it."""
+    lm = _landmark([300.0, 230.0])
+    v = lm.vertices.copy()
+    v[1] = v.mean(axis=0) + (v[1] - v.mean(axis=0)) * 1.4
+    cousin = Landmark(v + [0.5, 0.3], transform(np.eye(3), [0.0, 0.0, 1.0]))
+    look = Look(albedo=(1.0,), level=20.0, seed=0)
+    alone = Camera(look, [lm], np.eye(4), INTR)
+    tracker = TrackedContours(alone.frame([lm], np.eye(4), INTR, gain=1.0),
+                              alone.designations([lm], np.eye(4), INTR), 640)
+    meas = tracker.measure(Camera(look, [cousin], np.eye(4), INTR).frame(
+        [cousin], np.eye(4), INTR, gain=1.0))
+    assert not meas and "does not have its shape" in meas.reason, meas.reason

@@ -16,7 +16,7 @@ them: the simulator gives the landmarks' pixels at the target pose (``designatio
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -29,11 +29,14 @@ from uvs.records import Measurement
 
 MIN_AREA = 20  # px
 CONTRAST_WEIGHT = 5.0  # score per unit of |log| contrast change on a whole-image search
+SIZE_WEIGHT = 0.3  # score per unit of |log| area change against the target view, likewise
 EDGE = 3  # px around a region that still count as its edge
 BACKGROUND_SIGMA = 3.0  # px: how far the background under an edge is filled in from
 MAX_SIGNATURE = 4.0  # log-signature distance above which a candidate is not the landmark
 # (perspective at close range bends the affine invariants: a true match reaches 2 to 3;
 # other shapes measured 5 to 12)
+MAX_MISMATCH = 0.04  # share of the target's shape, mapped by the estimate, the region misses
+MISMATCH_BAND = 1  # px either side of the mapped outline not counted
 AMBIGUOUS = 1.15  # a second candidate scoring under this times the best: cannot tell them apart
 CLEAR = 1.0  # a tracked match scoring under this is not looked at again with splitting
 NECK = 3  # px: regions joined by a neck narrower than twice this are split
@@ -53,6 +56,7 @@ class Track:
     threshold: float = float("nan")
     inside: float = 255.0  # its grey in the target view ...
     outside: float = 0.0  # ... and its surroundings'
+    outline: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # its boundary there
 
 
 
@@ -126,7 +130,9 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
                    or y0 + cy + ch >= frame[3])
         box_i = (int(x0 + cx - EDGE), int(y0 + cy - EDGE), int(x0 + cx + cw + EDGE),
                  int(y0 + cy + ch + EDGE))
-        out.append(Region(m, bool(touches), box_i, None, abs(fg - bg), fg))
+        # the component itself, for the shape check (within the region's own box)
+        shape = (labels[max(cy, 0):cy + ch, max(cx, 0):cx + cw] == i).astype(np.uint8)
+        out.append(Region(m, bool(touches), box_i, shape, abs(fg - bg), fg))
     return out, float(level)
 
 
@@ -136,6 +142,43 @@ def _clear(found: list[Region], ref: Region, expect: float | None) -> bool:
     scores = sorted(TrackedContours._score(ref, c, True, expect) for c in found)
     return bool(scores) and scores[0] < CLEAR and (len(scores) == 1 or
                                                    scores[1] > AMBIGUOUS * scores[0] + 0.05)
+
+
+def _outline(region: Region) -> np.ndarray:
+    """(N, 2) image coordinates of the outer boundary of a region's component."""
+    assert region.near is not None
+    contours, _ = cv2.findContours(region.near, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    biggest = max(contours, key=cv2.contourArea).reshape(-1, 2).astype(float)
+    return biggest + [region.box[0] + EDGE, region.box[1] + EDGE]
+
+
+def shape_mismatch(outline: np.ndarray, target: Region, region: Region,
+                   matrix: np.ndarray, translation: np.ndarray) -> float:
+    """The share of the target's shape that ``region`` does not match: the target's
+    ``outline`` mapped by the affine estimate (``matrix``, ``translation`` about the target's
+    centroid) against the region's component, counting the pixels in one and not the other
+    that lie more than MISMATCH_BAND px from the mapped outline, over the mapped area. Near 0
+    for the landmark (whatever its size); higher for another shape, or for the landmark partly
+    hidden or merged with another region."""
+    assert region.near is not None
+    c1 = target.moments.centroid
+    mapped = (outline - c1) @ np.asarray(matrix).T + c1 + translation
+    ox, oy = region.box[0] + EDGE, region.box[1] + EDGE
+    h, w = region.near.shape
+    lo = np.floor(np.minimum(mapped.min(axis=0), [ox, oy])).astype(int) - MISMATCH_BAND - 1
+    hi = np.ceil(np.maximum(mapped.max(axis=0), [ox + w, oy + h])).astype(int) \
+        + MISMATCH_BAND + 1
+    if np.any(hi - lo > 8192):  # a degenerate estimate
+        return 1.0
+    poly = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+    pts = [np.rint((mapped - lo) * 16).astype(np.int32)]
+    cv2.fillPoly(poly, pts, 1, cv2.LINE_8, shift=4)
+    band = np.zeros_like(poly)
+    cv2.polylines(band, pts, True, 1, 2 * MISMATCH_BAND + 1, cv2.LINE_8, shift=4)
+    comp = np.zeros_like(poly)
+    comp[oy - lo[1]:oy - lo[1] + h, ox - lo[0]:ox - lo[0] + w] = region.near
+    wrong = np.count_nonzero((poly ^ comp) & (band == 0))
+    return float(wrong) / float(max(int(np.count_nonzero(poly)), 1))
 
 
 def _split_necks(mask: np.ndarray, neck: int) -> np.ndarray:
@@ -181,7 +224,7 @@ class TrackedContours:
                                  f"target image")
             self.tracks.append(Track(best, bright, 0.5 * (inside + outside),
                                      max(abs(inside - outside), 1.0), inside=inside,
-                                     outside=outside))
+                                     outside=outside, outline=_outline(best)))
         self.target_median = max(float(np.median(target_image)), 1.0)
 
     @staticmethod
@@ -193,6 +236,7 @@ class TrackedContours:
 
     def measure(self, image: np.ndarray) -> Measurement:
         current: list[Region] = []
+        omega: list[np.ndarray] = []
         notes = []
         # the change of overall brightness since the target view, for whole-image searches
         gain = max(float(np.median(image)), 1.0) / self.target_median \
@@ -234,29 +278,47 @@ class TrackedContours:
                          + ("" if used_cut is None else f" cut {used_cut:.0f}"))
             scored = sorted((self._score(ref, c, prev is not None, expect), j)
                             for j, c in enumerate(cands))
-            if not scored or scored[0][0] > MAX_SIGNATURE + (2.0 if prev else 0.0):
+            bound = MAX_SIGNATURE + (2.0 if prev else 0.0)
+            if not scored or scored[0][0] > bound:
                 self._lost()
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: no region "
                                    f"in its window matches it (threshold {level:.0f}, "
                                    f"{len(cands)} candidate(s))")
-            if len(scored) > 1 and scored[1][0] < AMBIGUOUS * scored[0][0] + 0.05:
+            # each candidate within the bound, in score order, against the landmark's shape
+            checked = []
+            for score, j in scored:
+                if score > bound:
+                    break
+                c = cands[j]
+                est = affine_from_moments(track.target.moments, c.moments,
+                                          target_whitened=track.target.whitened)
+                checked.append((score, c, est, shape_mismatch(
+                    track.outline, track.target, c, est.matrix, est.translation)))
+            shaped = [t for t in checked if t[3] <= MAX_MISMATCH]
+            if not shaped:
+                self._lost()
+                score, c, est, mismatch = checked[0]
+                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: "
+                                   + (est.reason if not est else
+                                      f"its region does not have its shape ({mismatch:.1%} "
+                                      f"of the target region mapped by the estimate differs, "
+                                      f"over {MAX_MISMATCH:.0%}): hidden in part, merged, or "
+                                      f"another shape"))
+            if len(shaped) > 1 and shaped[1][0] < AMBIGUOUS * shaped[0][0] + 0.05:
                 self._lost()
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i} cannot be "
-                                   f"told apart from another region (scores {scored[0][0]:.2f}"
-                                   f" and {scored[1][0]:.2f})")
-            region = cands[scored[0][1]]
+                                   f"told apart from another region of its shape (scores "
+                                   f"{shaped[0][0]:.2f} and {shaped[1][0]:.2f})")
+            _score, region, est, mismatch = shaped[0]
+            notes[i] += f" mismatch {mismatch:.3f}"
             if self.bounded and region.touches_border:
                 self._lost()
                 return Measurement(np.zeros(0), ok=False,
                                    reason=f"landmark {i} is partly outside the image")
-            current.append(region)
-        omega = []
-        for i, (track, c) in enumerate(zip(self.tracks, current, strict=True)):
-            est = affine_from_moments(track.target.moments, c.moments,
-                                      target_whitened=track.target.whitened)
             if not est:
                 self._lost()
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
+            current.append(region)
             omega.append(invariants(Affine(est.matrix, est.translation), self.width))
         for track, c in zip(self.tracks, current, strict=True):
             track.previous = c
@@ -303,6 +365,8 @@ class TrackedContours:
         if contrast is not None and cand.contrast > 0:  # the landmark's own grey level
             score += CONTRAST_WEIGHT * abs(float(np.log(max(cand.contrast, 1.0)
                                                         / contrast)))
+            # and, weakly, its size in the target view
+            score += SIZE_WEIGHT * abs(float(np.log(cand.moments.area / ref.moments.area)))
         if tracked:  # near where it was, of about the size it had
             size = np.sqrt(ref.moments.area)
             score += float(np.linalg.norm(cand.moments.centroid - ref.moments.centroid)) / size
