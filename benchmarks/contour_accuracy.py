@@ -7,7 +7,11 @@
 ``--scene``: the same affine warps rendered into camera-like images (a textured background
 plane, a light at 45 degrees, three distractors, exposure 20% brighter in the second view, and
 all of them together), the landmark found and tracked by ``uvs.tracking`` (a window, Otsu's
-threshold, moments weighted by local contrast); failures are regions it would not accept.
+threshold, moments weighted by local contrast); failed are frames it would not accept, wrong
+the accepted ones whose estimate maps the vertices more than 1 px off (a wrong region). The
+distractors stay put while the landmark moves, so they may hide part of it in the second view;
+a warp whose first (target) view has the landmark partly hidden is drawn again, as a user would
+not teach a target in which the landmark is hidden.
 
 Projective: the affine warp above composed with a perspective row of up to 0.002 / px about
 the shape's centre (up to about 15% of scale change across a shape of radius 80 px); the
@@ -33,7 +37,7 @@ from uvs.contours import extract_regions
 from uvs.geometry import transform
 from uvs.landmarks import PRESETS, Landmark, preset_vertices
 from uvs.moments import affine_from_moments
-from uvs.render import degrade, render
+from uvs.render import coverage, degrade, image_polygon, render
 
 INTR = Intrinsics(640, 480, 100.0)  # a plane at depth 1: one unit is 100 px... scaled below
 
@@ -145,12 +149,17 @@ def run_scene(preset: str, warps: int, condition: dict, blur: float, noise: floa
                 light=condition.get("light"), distractors=condition.get("distractors", 0),
                 albedo=(1.0,), seed=int(rng.integers(1 << 30)))
     for _ in range(warps):
-        src, dst = affine_pair(preset, rng)
-        lm1 = Landmark((src - INTR.principal_point) / INTR.focal_length,
-                       transform(np.eye(3), [0.0, 0.0, 1.0]))
-        lm2 = Landmark((dst - INTR.principal_point) / INTR.focal_length,
-                       transform(np.eye(3), [0.0, 0.0, 1.0]))
-        camera = Camera(look, [lm1], np.eye(4), INTR)
+        while True:  # a target view with the landmark partly hidden is drawn again
+            src, dst = affine_pair(preset, rng)
+            lm1 = Landmark((src - INTR.principal_point) / INTR.focal_length,
+                           transform(np.eye(3), [0.0, 0.0, 1.0]))
+            lm2 = Landmark((dst - INTR.principal_point) / INTR.focal_length,
+                           transform(np.eye(3), [0.0, 0.0, 1.0]))
+            camera = Camera(look, [lm1], np.eye(4), INTR)
+            cov, _r, _c = coverage(image_polygon(lm1, np.eye(4), INTR), INTR.height, INTR.width)
+            seen = camera.designations([lm1], np.eye(4), INTR)[0]
+            if np.count_nonzero(seen) >= 0.99 * np.count_nonzero(cov > 0.5):
+                break
         im1 = degrade(camera.frame([lm1], np.eye(4), INTR, gain=1.0), blur, noise, rng)
         im2 = degrade(camera.frame([lm2], np.eye(4), INTR, gain=condition.get("gain", 1.0)),
                       blur, noise, rng)
@@ -190,7 +199,7 @@ def main() -> None:
         rng = np.random.default_rng(args.seed)
         print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
         print(f"{'condition':15} {'preset':10} {'median px':>9} {'p95 px':>7} {'failed':>7} "
-              f"{'ms':>6}")
+              f"{'wrong':>6} {'ms':>6}")
         for name, condition in SCENES.items():
             for preset in PRESETS:
                 err, times = run_scene(preset, args.warps, condition, args.blur,
@@ -199,7 +208,8 @@ def main() -> None:
                 print(f"{name:15} {preset:10} "
                       f"{np.median(finite) if finite.size else np.nan:9.3f} "
                       f"{np.percentile(finite, 95) if finite.size else np.nan:7.3f} "
-                      f"{np.mean(~np.isfinite(err)):7.1%} {1e3 * np.median(times):6.2f}")
+                      f"{np.mean(~np.isfinite(err)):7.1%} {np.mean(err[np.isfinite(err)] > 1):6.1%}"
+                      f" {1e3 * np.median(times):6.2f}")
         return
     rng = np.random.default_rng(args.seed)
     print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")

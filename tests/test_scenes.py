@@ -131,10 +131,10 @@ def test_a_region_touching_the_landmark_is_split_off(albedo):
         assert meas, f"{search}: {meas.reason}"
         # the landmark has not moved: omega is the identity's, up to the few pixels at the tip
         assert np.abs(meas.omega).max() < 0.01, (search, meas.omega)
-    assert "cut" in tracker.note
+    assert "band" in tracker.note
 
 
-def test_a_brighter_region_touching_the_landmark_is_cut_off():
+def test_a_region_of_another_grey_touching_the_landmark_is_cut_off():
     lm = _landmark([300.0, 230.0])
     frame, alone = _touching(lm, 1.2, 12.0)  # overlaps a wide stretch: no neck to split
     tracker = TrackedContours(alone.frame([lm], np.eye(4), INTR, gain=1.0),

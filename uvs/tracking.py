@@ -35,13 +35,14 @@ BACKGROUND_SIGMA = 3.0  # px: how far the background under an edge is filled in 
 MAX_SIGNATURE = 4.0  # log-signature distance above which a candidate is not the landmark
 # (perspective at close range bends the affine invariants: a true match reaches 2 to 3;
 # other shapes measured 5 to 12)
-MAX_MISMATCH = 0.04  # share of the target's shape, mapped by the estimate, the region misses
-MISMATCH_BAND = 1  # px either side of the mapped outline not counted
+DESIGNATED = 0.9  # a target region's cover of the designated pixels (see _designated)
+MAX_MISMATCH = 0.02  # share of the target's shape, mapped by the estimate, the region misses
+MISMATCH_BAND = 2  # px either side of an outline not counted (a threshold or band moves it)
 AMBIGUOUS = 1.15  # a second candidate scoring under this times the best: cannot tell them apart
 CLEAR = 1.0  # a tracked match scoring under this is not looked at again with splitting
 NECK = 3  # px: regions joined by a neck narrower than twice this are split
-CUT_FRACTION = 0.1  # a touching region this far past the landmark's grey, as a fraction of
-CUT_LEAST = 6.0  # its contrast (but at least this many grey levels), is split off
+BAND_FRACTION = 0.05  # a touching region this far from the landmark's grey, as a fraction of
+BAND_LEAST = 6.0  # its contrast (but at least this many grey levels), is split off
 MARGIN_FRACTION = 0.75  # the search window: the previous box grown by this of its size ...
 MARGIN_PX = 40  # ... and at least this
 
@@ -67,15 +68,16 @@ def _signature_distance(a: Region, b: Region) -> float:
 def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
                 frame: tuple[int, int, int, int],
                 areas: tuple[float, float] = (MIN_AREA, np.inf),
-                level: float | None = None, cut: float | None = None, neck: int = 0
+                level: float | None = None, band: tuple[float, float] | None = None,
+                neck: int = 0
                 ) -> tuple[list[Region], float]:
     """Regions of the landmark's polarity in ``box`` of ``image`` whose pixel count lies in
     ``areas``, and the threshold used: ``level``, or Otsu's on the box's histogram.
 
-    Two ways to split off a region that touches the landmark: ``cut`` leaves out pixels beyond
-    it on the far side from the threshold (brighter than it, for a bright landmark), for a
-    neighbour of another grey; ``neck`` (px) separates regions joined by a neck narrower than
-    twice it, for a neighbour of the same grey, and gives the other side no weight."""
+    Two ways to split off a region that touches the landmark: ``band`` keeps only the pixels
+    whose grey lies in it (around the landmark's own), for a neighbour of another grey;
+    ``neck`` (px) separates regions joined by a neck narrower than twice it, for a neighbour of
+    the same grey, and gives the other side no weight."""
     x0, y0, x1, y1 = box
     crop = image[y0:y1, x0:x1]
     if crop.size < 16:
@@ -84,8 +86,8 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
     if level is None:
         level, _ = cv2.threshold(smooth, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
     mask = (smooth > level) if bright else (smooth < level)
-    if cut is not None:
-        mask &= (smooth < cut) if bright else (smooth > cut)
+    if band is not None:
+        mask &= (smooth > band[0]) & (smooth < band[1])
     if neck:
         mask = _split_necks(mask, neck)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
@@ -217,11 +219,16 @@ class TrackedContours:
             bright = inside >= outside
             box = self._grow((int(xs.min()), int(ys.min()), int(xs.max()) + 1,
                               int(ys.max()) + 1), target_image.shape, 0.2, 8)
-            cands, _ = _candidates(target_image, box, bright, self.frame)
-            best = max(cands, key=lambda r: _overlap(r, mask), default=None)
-            if best is None or _overlap(best, mask) < 0.5:
+            # as thresholded, and with what touches it split off (see measure)
+            cands = _candidates(target_image, box, bright, self.frame)[0] \
+                + _candidates(target_image, box, bright, self.frame, neck=NECK,
+                              band=self._band(inside, abs(inside - outside)))[0]
+            best = max(cands, key=lambda r: _designated(r, mask), default=None)
+            if best is None or _designated(best, mask) < DESIGNATED:
+                share = 0.0 if best is None else _designated(best, mask)
                 raise TargetViewError(f"landmark {i} cannot be told from its surroundings in the "
-                                 f"target image")
+                                      f"target image (the best region covers {share:.0%} of it "
+                                      f"as intersection over union, under {DESIGNATED:.0%})")
             self.tracks.append(Track(best, bright, 0.5 * (inside + outside),
                                      max(abs(inside - outside), 1.0), inside=inside,
                                      outside=outside, outline=_outline(best)))
@@ -246,36 +253,37 @@ class TrackedContours:
             box = (0, 0, image.shape[1], image.shape[0]) if prev is None else \
                 self._grow(prev.box, image.shape, MARGIN_FRACTION, MARGIN_PX)
             ref_area = (prev or track.target).moments.area
-            # as thresholded, and with touching regions split off (by a cut just beyond the
+            # as thresholded, and with touching regions split off (by a band around the
             # landmark's own grey, and at narrow necks); what matches best is kept
             if prev is None:  # the whole image, whose histogram is mostly background: try
                 # thresholds between the target view's landmark and surround greys (scaled by
                 # the change of overall brightness) and Otsu's
-                cut = self._cut(track, track.inside * gain, track.contrast * gain)
-                trials = [(lv, c) for lv in self._levels(track, gain) for c in (None, cut)]
+                band = self._band(track.inside * gain, track.contrast * gain)
+                trials = [(lv, b) for lv in self._levels(track, gain) for b in (None, band)]
                 areas = (ref_area / 8.0, ref_area * 8.0)
             else:
-                cut = self._cut(track, prev.grey, prev.contrast)
-                trials = [(None, None), (None, cut)]
+                band = self._band(prev.grey, prev.contrast)
+                trials = [(None, None), (None, band)]
                 areas = (ref_area / 3.0, ref_area * 3.0)
             ref = prev or track.target
             expect = None if prev is not None else track.contrast * gain
-            best: tuple[float, list[Region], float, float | None] | None = None
-            for level_try, cut_try in trials:
-                if prev is not None and cut_try is not None and best is not None \
+            best: tuple[float, list[Region], float, tuple[float, float] | None] | None = None
+            for level_try, band_try in trials:
+                if prev is not None and band_try is not None and best is not None \
                         and _clear(best[1], ref, expect):
                     continue  # tracked, and clear as thresholded: nothing to split off
                 found, used = _candidates(image, box, track.bright, self.frame, areas,
-                                          level_try, cut_try, 0 if cut_try is None else NECK)
+                                          level_try, band_try, 0 if band_try is None else NECK)
                 top = min((self._score(ref, c, prev is not None, expect) for c in found),
                           default=np.inf)
                 if best is None or top < best[0]:
-                    best = (top, found, used, cut_try)
+                    best = (top, found, used, band_try)
             assert best is not None
-            _top, cands, level, used_cut = best
+            _top, cands, level, used_band = best
             track.threshold = level
             notes.append(f"L{i} threshold {level:.0f}"
-                         + ("" if used_cut is None else f" cut {used_cut:.0f}"))
+                         + ("" if used_band is None else
+                            f" band {used_band[0]:.0f}-{used_band[1]:.0f}"))
             scored = sorted((self._score(ref, c, prev is not None, expect), j)
                             for j, c in enumerate(cands))
             bound = MAX_SIGNATURE + (2.0 if prev else 0.0)
@@ -344,11 +352,11 @@ class TrackedContours:
             track.previous = None
 
     @staticmethod
-    def _cut(track: Track, grey: float, contrast: float) -> float:
-        """The grey beyond which a region touching the landmark is not the landmark: a
-        fraction of its contrast past its own grey, on the far side from its surroundings."""
-        margin = max(CUT_FRACTION * contrast, CUT_LEAST)
-        return grey + margin if track.bright else grey - margin
+    def _band(grey: float, contrast: float) -> tuple[float, float]:
+        """The greys a landmark of ``grey`` keeps when what touches it is split off: a
+        fraction of its contrast either side (at least BAND_LEAST grey levels)."""
+        margin = max(BAND_FRACTION * contrast, BAND_LEAST)
+        return grey - margin, grey + margin
 
     @staticmethod
     def _levels(track: Track, gain: float) -> list[float | None]:
@@ -374,10 +382,22 @@ class TrackedContours:
         return score
 
 
-def _overlap(region: Region, mask: np.ndarray) -> float:
-    """Share of the designated pixels inside the region's box (a cheap designation test)."""
-    x0, y0, x1, y1 = region.box
-    x0, y0 = max(x0, 0), max(y0, 0)
-    inside = mask[y0:y1, x0:x1].sum()
-    return float(inside) / max(float(mask.sum()), 1.0) * \
-        min(1.0, float(mask.sum()) / max(region.moments.area, 1.0))
+def _designated(region: Region, mask: np.ndarray) -> float:
+    """How well a region's component covers the designated pixels: one less the share of them
+    that it misses or adds more than MISMATCH_BAND px from their boundary."""
+    assert region.near is not None
+    x0, y0 = region.box[0] + EDGE, region.box[1] + EDGE
+    h, w = region.near.shape
+    ys, xs = np.nonzero(mask)
+    if len(xs) == 0:
+        return 0.0
+    pad = MISMATCH_BAND + 1
+    lo = np.maximum(np.array([min(xs.min(), x0), min(ys.min(), y0)]) - pad, 0)
+    hi = np.array([max(xs.max() + 1, x0 + w), max(ys.max() + 1, y0 + h)]) + pad
+    des = mask[lo[1]:hi[1], lo[0]:hi[0]].astype(np.uint8)
+    comp = np.zeros_like(des)
+    comp[y0 - lo[1]:y0 - lo[1] + h, x0 - lo[0]:x0 - lo[0] + w] = region.near
+    disk = np.ones((2 * MISMATCH_BAND + 1, 2 * MISMATCH_BAND + 1), np.uint8)
+    band = cv2.dilate(des, disk).astype(bool) & ~cv2.erode(des, disk).astype(bool)
+    wrong = np.count_nonzero((des ^ comp).astype(bool) & ~band)
+    return 1.0 - wrong / float(len(xs))
