@@ -138,12 +138,16 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
     return out, float(level)
 
 
-def _clear(found: list[Region], ref: Region, expect: float | None) -> bool:
-    """A tracked landmark's best candidate matches closely (score under CLEAR) and no other
-    comes near it."""
-    scores = sorted(TrackedContours._score(ref, c, True, expect) for c in found)
-    return bool(scores) and scores[0] < CLEAR and (len(scores) == 1 or
-                                                   scores[1] > AMBIGUOUS * scores[0] + 0.05)
+def _rival(best: float, other: float) -> bool:
+    """A candidate scoring ``other`` cannot be told from the best one, scoring ``best``."""
+    return other < AMBIGUOUS * best + 0.05
+
+
+def _clear(scored: list[tuple[float, int]]) -> bool:
+    """A tracked landmark's best candidate (of ``scored``, sorted) matches closely (score
+    under CLEAR) and no other comes near it."""
+    return bool(scored) and scored[0][0] < CLEAR and (
+        len(scored) == 1 or not _rival(scored[0][0], scored[1][0]))
 
 
 def _outline(region: Region) -> np.ndarray:
@@ -177,10 +181,20 @@ def shape_mismatch(outline: np.ndarray, target: Region, region: Region,
     cv2.fillPoly(poly, pts, 1, cv2.LINE_8, shift=4)
     band = np.zeros_like(poly)
     cv2.polylines(band, pts, True, 1, 2 * MISMATCH_BAND + 1, cv2.LINE_8, shift=4)
-    comp = np.zeros_like(poly)
-    comp[oy - lo[1]:oy - lo[1] + h, ox - lo[0]:ox - lo[0] + w] = region.near
-    wrong = np.count_nonzero((poly ^ comp) & (band == 0))
-    return float(wrong) / float(max(int(np.count_nonzero(poly)), 1))
+    return _differing(poly, band.astype(bool), region, lo) \
+        / float(max(int(np.count_nonzero(poly)), 1))
+
+
+def _differing(reference: np.ndarray, band: np.ndarray, region: Region,
+               lo: np.ndarray) -> int:
+    """Pixels in one of ``reference`` (a 0/1 mask whose corner is image pixel ``lo``) and the
+    region's component but not the other, outside ``band``."""
+    assert region.near is not None
+    x0, y0 = region.box[0] + EDGE - lo[0], region.box[1] + EDGE - lo[1]
+    h, w = region.near.shape
+    comp = np.zeros_like(reference)
+    comp[y0:y0 + h, x0:x0 + w] = region.near
+    return int(np.count_nonzero((reference ^ comp).astype(bool) & ~band))
 
 
 def _split_necks(mask: np.ndarray, neck: int) -> np.ndarray:
@@ -223,12 +237,12 @@ class TrackedContours:
             cands = _candidates(target_image, box, bright, self.frame)[0] \
                 + _candidates(target_image, box, bright, self.frame, neck=NECK,
                               band=self._band(inside, abs(inside - outside)))[0]
-            best = max(cands, key=lambda r: _designated(r, mask), default=None)
-            if best is None or _designated(best, mask) < DESIGNATED:
-                share = 0.0 if best is None else _designated(best, mask)
+            cover, best = max(((_designated(r, mask), r) for r in cands),
+                              key=lambda t: t[0], default=(0.0, None))
+            if best is None or cover < DESIGNATED:
                 raise TargetViewError(f"landmark {i} cannot be told from its surroundings in the "
-                                      f"target image (the best region covers {share:.0%} of it "
-                                      f"as intersection over union, under {DESIGNATED:.0%})")
+                                      f"target image (the best region covers {cover:.0%} of its "
+                                      f"designated pixels, under {DESIGNATED:.0%})")
             self.tracks.append(Track(best, bright, 0.5 * (inside + outside),
                                      max(abs(inside - outside), 1.0), inside=inside,
                                      outside=outside, outline=_outline(best)))
@@ -267,25 +281,26 @@ class TrackedContours:
                 areas = (ref_area / 3.0, ref_area * 3.0)
             ref = prev or track.target
             expect = None if prev is not None else track.contrast * gain
-            best: tuple[float, list[Region], float, tuple[float, float] | None] | None = None
+            # each trial's candidates with their scores, sorted: (score, index)
+            best: tuple[list[tuple[float, int]], list[Region], float,
+                        tuple[float, float] | None] | None = None
             for level_try, band_try in trials:
                 if prev is not None and band_try is not None and best is not None \
-                        and _clear(best[1], ref, expect):
+                        and _clear(best[0]):
                     continue  # tracked, and clear as thresholded: nothing to split off
                 found, used = _candidates(image, box, track.bright, self.frame, areas,
                                           level_try, band_try, 0 if band_try is None else NECK)
-                top = min((self._score(ref, c, prev is not None, expect) for c in found),
-                          default=np.inf)
-                if best is None or top < best[0]:
-                    best = (top, found, used, band_try)
+                ranked = sorted((self._score(ref, c, prev is not None, expect), j)
+                                for j, c in enumerate(found))
+                top = ranked[0][0] if ranked else np.inf
+                if best is None or top < (best[0][0][0] if best[0] else np.inf):
+                    best = (ranked, found, used, band_try)
             assert best is not None
-            _top, cands, level, used_band = best
+            scored, cands, level, used_band = best
             track.threshold = level
             notes.append(f"L{i} threshold {level:.0f}"
                          + ("" if used_band is None else
                             f" band {used_band[0]:.0f}-{used_band[1]:.0f}"))
-            scored = sorted((self._score(ref, c, prev is not None, expect), j)
-                            for j, c in enumerate(cands))
             bound = MAX_SIGNATURE + (2.0 if prev else 0.0)
             if not scored or scored[0][0] > bound:
                 self._lost()
@@ -312,7 +327,7 @@ class TrackedContours:
                                       f"of the target region mapped by the estimate differs, "
                                       f"over {MAX_MISMATCH:.0%}): hidden in part, merged, or "
                                       f"another shape"))
-            if len(shaped) > 1 and shaped[1][0] < AMBIGUOUS * shaped[0][0] + 0.05:
+            if len(shaped) > 1 and _rival(shaped[0][0], shaped[1][0]):
                 self._lost()
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i} cannot be "
                                    f"told apart from another region of its shape (scores "
@@ -395,9 +410,6 @@ def _designated(region: Region, mask: np.ndarray) -> float:
     lo = np.maximum(np.array([min(xs.min(), x0), min(ys.min(), y0)]) - pad, 0)
     hi = np.array([max(xs.max() + 1, x0 + w), max(ys.max() + 1, y0 + h)]) + pad
     des = mask[lo[1]:hi[1], lo[0]:hi[0]].astype(np.uint8)
-    comp = np.zeros_like(des)
-    comp[y0 - lo[1]:y0 - lo[1] + h, x0 - lo[0]:x0 - lo[0] + w] = region.near
     disk = np.ones((2 * MISMATCH_BAND + 1, 2 * MISMATCH_BAND + 1), np.uint8)
     band = cv2.dilate(des, disk).astype(bool) & ~cv2.erode(des, disk).astype(bool)
-    wrong = np.count_nonzero((des ^ comp).astype(bool) & ~band)
-    return 1.0 - wrong / float(len(xs))
+    return 1.0 - _differing(des, band, region, lo) / float(len(xs))
