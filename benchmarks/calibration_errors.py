@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from uvs.bench import make_jobs
-from uvs.executors import run_jobs
-from uvs.spec import load_spec
-from uvs.variants import variants
+from uvs.bench.executors import run_jobs
+from uvs.bench.trials import make_jobs
+from uvs.spec.schema import load_spec
+from uvs.spec.variants import variants
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ["broyden", "calibration", "perturbation", "ibvs"]
@@ -63,7 +63,7 @@ def main() -> None:
         spec = base if key is None else variants(base, [(key, [value])])[0][1]
         methods = ["ibvs"] if key is not None and key.startswith("servo.ibvs") else METHODS
         trials = run_jobs(make_jobs(spec, methods, [0.0], args.starts), jobs=args.jobs)
-        from uvs.bench import random_starts
+        from uvs.bench.trials import random_starts
 
         target = spec.cam2world("target")[:3, 3]
         distance = np.array([np.linalg.norm(p[:3, 3] - target)

@@ -6,7 +6,7 @@
 
 ``--scene``: the same affine warps rendered into camera-like images (a textured background
 plane, a light at 45 degrees, three distractors, exposure 20% brighter in the second view, and
-all of them together), the landmark found and tracked by ``uvs.tracking`` (a window, Otsu's
+all of them together), the landmark found and tracked by ``uvs.vision.tracking`` (a window, Otsu's
 threshold, moments weighted by local contrast); failed are frames it would not accept, wrong
 the accepted ones whose estimate maps the vertices more than 1 px off (a wrong region). The
 distractors stay put while the landmark moves, so they may hide part of it in the second view;
@@ -15,7 +15,7 @@ not teach a target in which the landmark is hidden.
 
 Projective: the affine warp above composed with a perspective row of up to 0.002 / px about
 the shape's centre (up to about 15% of scale change across a shape of radius 80 px); the
-estimate is the moment-based affine refined by ``uvs.align`` (what ``appearance: projective``
+estimate is the moment-based affine refined by ``uvs.vision.align`` (what ``appearance: projective``
 does with contours); the error is the mean distance of the mapped vertices; ms/pair times the
 extraction of the current region, its moments and the alignment (the target's are computed
 once in a run).
@@ -32,12 +32,12 @@ import time
 
 import numpy as np
 
-from uvs.camera import Intrinsics
-from uvs.contours import extract_regions
 from uvs.geometry import transform
-from uvs.landmarks import PRESETS, Landmark, preset_vertices
-from uvs.moments import affine_from_moments
-from uvs.render import coverage, degrade, image_polygon, render
+from uvs.vision.contours import extract_regions
+from uvs.vision.moments import affine_from_moments
+from uvs.world.camera import Intrinsics
+from uvs.world.landmarks import PRESETS, Landmark, preset_vertices
+from uvs.world.render import coverage, degrade, image_polygon, render
 
 INTR = Intrinsics(640, 480, 100.0)  # a plane at depth 1: one unit is 100 px... scaled below
 
@@ -96,7 +96,7 @@ def perspective_warp(rng, centre: np.ndarray) -> np.ndarray:
 
 def run_projective(preset: str, warps: int, blur: float, noise: float,
                    rng) -> tuple[np.ndarray, list]:
-    from uvs.align import TargetRegion
+    from uvs.vision.align import TargetRegion
 
     errors, times = [], []
     for _ in range(warps):
@@ -141,8 +141,8 @@ SCENES = {
 
 def run_scene(preset: str, warps: int, condition: dict, blur: float, noise: float,
               rng) -> tuple[np.ndarray, list]:
-    from uvs.scene_render import Camera, Look
-    from uvs.tracking import TrackedContours
+    from uvs.vision.tracking import TrackedContours
+    from uvs.world.scene_render import Camera, Look
 
     errors, times = [], []
     look = Look(level=condition.get("level", 0.0), contrast=condition.get("contrast", 0.0),
@@ -175,7 +175,7 @@ def run_scene(preset: str, warps: int, condition: dict, blur: float, noise: floa
         if not meas:
             errors.append(np.inf)
             continue
-        from uvs.features import affine_from_invariants
+        from uvs.vision.affine import affine_from_invariants
 
         est = affine_from_invariants(meas.omega, 640)
         c1 = tracker.tracks[0].target.moments.centroid
@@ -232,9 +232,9 @@ if __name__ == "__main__":
 def pipeline_cost(repeats: int = 300, blur: float = 0.0, noise: float = 0.0) -> float:
     """Median ms of one move's image pipeline for two landmarks at 640 x 480: render, extract,
     two affine estimates (the target view's regions are computed once, as in a run)."""
-    from uvs.contours import ContourFeatures
     from uvs.geometry import look_at
-    from uvs.sim import Scene
+    from uvs.vision.contours import ContourFeatures
+    from uvs.world.sim import Scene
 
     rng = np.random.default_rng(1)
     lms = [Landmark(preset_vertices("l_shape", 2.0), transform(np.eye(3), [-1.5, 0, 0])),

@@ -21,10 +21,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from uvs.bench import with_method
+from uvs.bench.trials import with_method
 from uvs.log import RunLog
-from uvs.run import Run
-from uvs.spec import load_spec
+from uvs.runs.run import Run
+from uvs.spec.schema import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -77,7 +77,7 @@ def main() -> None:
     args = ap.parse_args()
     live = None
     if args.live:
-        from uvs.live import LiveServer
+        from uvs.log.live import LiveServer
 
         live = LiveServer(port=0)
     spec, text = load_spec(args.spec)

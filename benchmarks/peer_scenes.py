@@ -13,9 +13,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from uvs.bench import run_baseline, with_method
-from uvs.run import run_spec
-from uvs.spec import load_spec, with_appearance
+from uvs.bench.trials import run_baseline, with_method
+from uvs.runs.run import run_spec
+from uvs.spec.schema import load_spec, with_appearance
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("broyden", "calibration", "perturbation", "ibvs")

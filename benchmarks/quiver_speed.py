@@ -10,8 +10,8 @@ import statistics
 import time
 from pathlib import Path
 
-from uvs.quiver import FieldSpec, compute_field
-from uvs.spec import load_spec
+from uvs.runs.quiver import FieldSpec, compute_field
+from uvs.spec.schema import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 

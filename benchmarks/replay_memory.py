@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 from uvs.log import RunLog
-from uvs.run import Run
-from uvs.spec import load_spec
+from uvs.runs.run import Run
+from uvs.spec.schema import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,7 +41,7 @@ def write_long_log(path: Path, moves: int) -> None:
 
 def peak_rss_mb(args: list[str]) -> tuple[float, float]:
     """(peak resident MB, seconds) of one child process."""
-    code = ("import resource, sys; from uvs.cli import main\n"
+    code = ("import resource, sys; from uvs.cli.commands import main\n"
             "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)")
     start = time.perf_counter()

@@ -10,8 +10,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from uvs.bench import random_starts, summarise, trial
-from uvs.spec import load_spec
+from uvs.bench.trials import random_starts, summarise, trial
+from uvs.spec.schema import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -3,12 +3,12 @@ import pytest
 from click.testing import CliRunner
 from scipy.spatial.transform import Rotation
 
-from uvs.bench import make_jobs, run_job, summarise
-from uvs.cli import main
-from uvs.executors import run_jobs
+from uvs.baselines.ibvs import VISP_LIMITS, Gain, delta_motion, exponential_map, saturate, simulate
+from uvs.bench.executors import run_jobs
+from uvs.bench.trials import make_jobs, run_job, summarise
+from uvs.cli.commands import main
 from uvs.geometry import invert, transform
-from uvs.ibvs import VISP_LIMITS, Gain, delta_motion, exponential_map, saturate, simulate
-from uvs.spec import load_spec
+from uvs.spec.schema import load_spec
 
 
 def test_ibvs_reproduces_corke_rvc3():

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from uvs.camera import Intrinsics, project
-from uvs.cli import main
+from uvs.cli.commands import main
 from uvs.geometry import euler_to_matrix, look_at
 from uvs.robots.actuation import Actuation
 from uvs.robots.free_flyer import FreeFlyer
+from uvs.world.camera import Intrinsics, project
 
 
 def test_distortion_matches_opencv_project_points():
@@ -32,8 +32,8 @@ def test_distortion_matches_opencv_project_points():
 
 
 def test_distortion_curves_rendered_edges(experiments, tmp_path):
-    from uvs.render import render
-    from uvs.spec import load_spec
+    from uvs.spec.schema import load_spec
+    from uvs.world.render import render
 
     spec, _ = load_spec(experiments / "fig3a.yaml")
     straight = render(spec.landmark_objects(), spec.cam2world("target"), spec.intrinsics())
@@ -91,8 +91,8 @@ def test_ibvs_runs_as_a_method_and_says_calibrated(experiments, tmp_path):
 
 
 def test_ibvs_beliefs_change_its_result(experiments):
-    from uvs.bench import random_starts, run_baseline
-    from uvs.spec import load_spec
+    from uvs.bench.trials import random_starts, run_baseline
+    from uvs.spec.schema import load_spec
 
     spec, _ = load_spec(experiments / "fig3a.yaml")
     start = random_starts(spec, 1, rng=1)[0]

@@ -1,9 +1,9 @@
 import numpy as np
 
-from uvs.camera import Intrinsics, project
 from uvs.geometry import look_at, transform
-from uvs.landmarks import Landmark
-from uvs.render import render
+from uvs.world.camera import Intrinsics, project
+from uvs.world.landmarks import Landmark
+from uvs.world.render import render
 
 INTR = Intrinsics(640, 480, 800.0)
 
@@ -66,8 +66,8 @@ def test_renderer_clips_landmark_behind_camera():
 
 
 def test_coverage_is_exact_for_any_polygon():
-    from uvs.landmarks import polygon_area
-    from uvs.render import coverage
+    from uvs.world.landmarks import polygon_area
+    from uvs.world.render import coverage
 
     rng = np.random.default_rng(4)
     for _ in range(20):

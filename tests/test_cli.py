@@ -4,7 +4,7 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from uvs import __version__
-from uvs.cli import main
+from uvs.cli.commands import main
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

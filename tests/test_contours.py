@@ -2,15 +2,15 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from uvs.camera import Intrinsics
-from uvs.cli import main
-from uvs.contours import extract_regions
+from uvs.cli.commands import main
 from uvs.geometry import transform
-from uvs.landmarks import PRESETS, Landmark, preset_vertices
-from uvs.moments import affine_from_moments, image_moments, polygon_moments
-from uvs.render import degrade, render
-from uvs.run import run_spec
-from uvs.spec import load_spec
+from uvs.runs.run import run_spec
+from uvs.spec.schema import load_spec
+from uvs.vision.contours import extract_regions
+from uvs.vision.moments import affine_from_moments, image_moments, polygon_moments
+from uvs.world.camera import Intrinsics
+from uvs.world.landmarks import PRESETS, Landmark, preset_vertices
+from uvs.world.render import degrade, render
 
 INTR = Intrinsics(640, 480, 100.0)
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from uvs.features import Affine, affine_from_invariants, affine_from_points, invariants
+from uvs.vision.affine import Affine, affine_from_invariants, affine_from_points, invariants
 
 WIDTH = 640.0
 

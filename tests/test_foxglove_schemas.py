@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from uvs.session import logged_run
-from uvs.spec import load_spec
+from uvs.runs.session import logged_run
+from uvs.spec.schema import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from uvs.cli import main
+from uvs.cli.commands import main
 from uvs.log import read_log
 
 BASE = """name: h

@@ -18,8 +18,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pydantic import BaseModel
 
-from uvs.cli import main
-from uvs.spec import Spec
+from uvs.cli.commands import main
+from uvs.spec.schema import Spec
 
 BASE: dict[str, Any] = {
     "name": "p",

@@ -1,4 +1,5 @@
-"""The package imports downwards only: no module of uvs is part of an import cycle."""
+"""The package imports downwards only: no import cycle, and no module imports a stage of the
+pipeline above its own."""
 
 import ast
 from pathlib import Path
@@ -6,6 +7,12 @@ from pathlib import Path
 import uvs
 
 ROOT = Path(uvs.__file__).parent
+
+# From the bottom up. The vocabulary is the modules at the top of uvs/ (errors, geometry,
+# records, layout): every stage may use them, they use no stage.
+LAYERS = ["vocabulary", "vision", "world", "robots", "servo", "baselines", "spec", "log",
+          "runs", "bench", "plots", "cli"]
+VOCABULARY = {"uvs", "uvs.errors", "uvs.geometry", "uvs.records", "uvs.layout"}
 
 
 def module_name(path: Path) -> str:
@@ -31,17 +38,30 @@ def imports_of(path: Path, known: set[str]) -> set[str]:
     return out
 
 
-def test_no_import_cycle():
+def layer_of(module: str) -> int:
+    """Index in LAYERS of a module's stage (``uvs.world.sim`` -> world)."""
+    if module in VOCABULARY or module == "uvs.__main__":
+        return 0 if module != "uvs.__main__" else len(LAYERS)
+    stage = module.split(".")[1]
+    assert stage in LAYERS, f"{module}: uvs/{stage} is neither a stage nor vocabulary"
+    return LAYERS.index(stage)
+
+
+def graph() -> dict[str, set[str]]:
     files = {module_name(p): p for p in ROOT.rglob("*.py")}
     known = set(files)
-    graph = {name: imports_of(path, known) - {name} for name, path in files.items()}
+    return {name: imports_of(path, known) - {name} for name, path in files.items()}
+
+
+def test_no_import_cycle():
+    edges = graph()
     state: dict[str, int] = {}
     stack: list[str] = []
 
     def visit(node: str) -> None:
         state[node] = 1
         stack.append(node)
-        for dep in sorted(graph[node]):
+        for dep in sorted(edges[node]):
             if state.get(dep) == 1:
                 cycle = stack[stack.index(dep):] + [dep]
                 raise AssertionError("import cycle: " + " -> ".join(cycle))
@@ -50,7 +70,29 @@ def test_no_import_cycle():
         stack.pop()
         state[node] = 2
 
-    for name in sorted(graph):
+    for name in sorted(edges):
         if name not in state:
             visit(name)
-    assert len(graph) > 30  # the walk saw the package
+    assert len(edges) > 30  # the walk saw the package
+
+
+def test_stages_import_downwards_only():
+    upward = [f"{name} imports {dep}" for name, deps in sorted(graph().items())
+              for dep in sorted(deps) if layer_of(dep) > layer_of(name)]
+    assert not upward, "upward imports:\n" + "\n".join(upward)
+
+
+def test_the_vocabulary_stays_at_the_top_of_uvs():
+    top = sorted(p.stem for p in ROOT.glob("*.py") if p.stem not in ("__init__", "__main__"))
+    assert len(top) <= 8, top
+    assert {f"uvs.{name}" for name in top} <= VOCABULARY, top
+
+
+def test_the_layer_check_sees_an_upward_import(tmp_path):
+    """A top-level module importing a stage counts as upward (the check can fail)."""
+    assert layer_of("uvs.world.sim") > layer_of("uvs.records")
+    assert layer_of("uvs.vision.contours") < layer_of("uvs.world.sim")
+    bad = tmp_path / "bad.py"
+    bad.write_text("from uvs.world.sim import Scene\n")
+    deps = imports_of(bad, {"uvs.world.sim"})
+    assert deps == {"uvs.world.sim"} and layer_of("uvs.world.sim") > layer_of("uvs.geometry")

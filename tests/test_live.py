@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from uvs.cli import main
+from uvs.cli.commands import main
 
 ROOT = Path(__file__).resolve().parents[1]
 websockets = pytest.importorskip("websockets.sync.client")

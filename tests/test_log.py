@@ -12,14 +12,14 @@ from click.testing import CliRunner
 from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
-from uvs.cli import main
+from uvs.cli.commands import main
 from uvs.geometry import quaternion
 from uvs.log import RunLog, read_log, repair
 from uvs.log.schemas import FLUSH_EVERY
 from uvs.records import Move
-from uvs.run import Run
-from uvs.session import logged_run
-from uvs.spec import load_spec
+from uvs.runs.run import Run
+from uvs.runs.session import logged_run
+from uvs.spec.schema import load_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 PER_MOVE = ("/camera/image", "/camera/pose", "/camera/target_pose", "/tf", "/servo/omega",
@@ -95,8 +95,8 @@ KILL_SCRIPT = """
 import os, signal, sys, time
 from pathlib import Path
 from uvs.log import RunLog
-from uvs.session import logged_run
-from uvs.spec import load_spec
+from uvs.runs.session import logged_run
+from uvs.spec.schema import load_spec
 spec, text = load_spec(sys.argv[1])
 if sys.argv[4] == "slow":  # every chunk still in flight when the next moves are made
     write_chunk = RunLog._write_chunk

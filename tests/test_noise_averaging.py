@@ -4,12 +4,12 @@ them, and a noisy run ends close to its target on a short path."""
 import numpy as np
 import pytest
 
-from uvs.bench import random_starts, with_method
+from uvs.bench.trials import random_starts, with_method
 from uvs.records import Actuators, Measurement
-from uvs.run import Run
+from uvs.runs.run import Run
 from uvs.servo import Controller, ServoConfig
 from uvs.servo.loop import ServoLoop
-from uvs.spec import load_spec
+from uvs.spec.schema import load_spec
 
 
 class NoisyPlant:

@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from uvs.camera import project
-from uvs.cli import main
-from uvs.features import affine_from_points, invariants
+from uvs.cli.commands import main
 from uvs.geometry import motion
-from uvs.projective import (
+from uvs.spec.schema import load_spec
+from uvs.vision.affine import affine_from_points, invariants
+from uvs.vision.projective import (
     homography_from_invariants,
     homography_from_points,
     normalise,
     projective_invariants,
 )
-from uvs.spec import load_spec
+from uvs.world.camera import project
 
 WIDTH = 1000.0
 
@@ -83,7 +83,7 @@ def test_first_six_are_the_affine_invariants_to_first_order(rvc3):
 
 def _jacobian(spec, sizes) -> np.ndarray:
     """Central finite differences of omega over the six camera axes at the target."""
-    from uvs.run import make_scene
+    from uvs.runs.run import make_scene
 
     scene = make_scene(spec)
     target = spec.cam2world("target")
@@ -147,7 +147,7 @@ def test_projective_needs_four_vertices(tmp_path):
 
 def test_projective_run_logs_eight_labels_and_verifies(experiments, tmp_path):
     from uvs.log import read_log
-    from uvs.verify import verify_log
+    from uvs.runs.verify import verify_log
 
     text = (experiments / "rvc3.yaml").read_text() + "appearance: projective\n"
     spec = tmp_path / "p.yaml"
@@ -182,7 +182,7 @@ def test_contour_homography_alignment_recovers_a_perspective_warp():
 @pytest.mark.slow
 def test_projective_contours_servo(experiments, tmp_path):
     from uvs.log import read_log
-    from uvs.verify import verify_log
+    from uvs.runs.verify import verify_log
 
     text = (experiments / "fig3a-contours.yaml").read_text() + "appearance: projective\n"
     spec = tmp_path / "c.yaml"

@@ -2,9 +2,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from uvs.camera import Intrinsics, project
-from uvs.cli import main
-from uvs.quiver import (
+from uvs.cli.commands import main
+from uvs.runs.quiver import (
     FieldSpec,
     ambiguous_pose,
     compute_field,
@@ -13,7 +12,8 @@ from uvs.quiver import (
     make_scene,
     sample_at,
 )
-from uvs.spec import load_spec
+from uvs.spec.schema import load_spec
+from uvs.world.camera import Intrinsics, project
 
 
 def test_ambiguous_viewpoint_has_the_same_weak_perspective_image(experiments):

@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uvs.camera import Intrinsics
 from uvs.geometry import transform
-from uvs.landmarks import Landmark, preset_vertices
-from uvs.run import make_scene
-from uvs.scene_render import Camera, Look
-from uvs.spec import load_spec
-from uvs.tracking import TrackedContours
+from uvs.runs.run import make_scene
+from uvs.spec.schema import load_spec
+from uvs.vision.tracking import TrackedContours
+from uvs.world.camera import Intrinsics
+from uvs.world.landmarks import Landmark, preset_vertices
+from uvs.world.scene_render import Camera, Look
 
 INTR = Intrinsics(640, 480, 100.0)
 
@@ -40,7 +40,7 @@ def test_scene_is_off_by_default_and_each_part_shows(experiments):
 
 
 def test_light_shades_by_orientation_and_side():
-    from uvs.scene_render import shade
+    from uvs.world.scene_render import shade
 
     light = (np.array([0.0, 0.0, -1.0]), 0.3)
     cam = np.eye(4)
@@ -80,7 +80,7 @@ def test_a_landmark_that_cannot_be_told_apart_fails_with_its_reason():
 
 @pytest.mark.slow
 def test_realistic_fig3a_servos(experiments):
-    from uvs.run import run_spec
+    from uvs.runs.run import run_spec
 
     spec, _ = load_spec(experiments / "fig3a-realistic.yaml")
     result = run_spec(spec)
@@ -91,7 +91,7 @@ def test_realistic_fig3a_servos(experiments):
 def test_a_target_view_that_cannot_be_recorded_exits_2(tmp_path):
     from click.testing import CliRunner
 
-    from uvs.cli import main
+    from uvs.cli.commands import main
 
     spec = tmp_path / "dark.yaml"
     spec.write_text("name: dark\nfeatures: contours\nlandmarks:\n  - preset: irregular\n"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from uvs.cli import main
+from uvs.cli.commands import main
 from uvs.robots.scorbot import (
     JOINT_LIMITS,
     ScorbotER7,
@@ -13,9 +13,9 @@ from uvs.robots.scorbot import (
     tool_coordinates,
     tool_jacobian,
 )
-from uvs.run import Run, run_spec
+from uvs.runs.run import Run, run_spec
 from uvs.servo import Controller
-from uvs.spec import load_spec
+from uvs.spec.schema import load_spec
 
 
 def test_forward_kinematics_by_hand():

@@ -7,10 +7,10 @@ import sys
 import numpy as np
 
 from uvs.records import Actuators, Measurement
-from uvs.run import Run, run_spec
+from uvs.runs.run import Run, run_spec
 from uvs.servo import Controller, ServoConfig
 from uvs.servo.sweep import calibrate
-from uvs.spec import load_spec
+from uvs.spec.schema import load_spec
 
 
 def numerical_jacobian(run: Run, h: np.ndarray) -> np.ndarray:
@@ -106,7 +106,8 @@ def test_controller_servos_a_world_it_cannot_see():
 
 
 def test_servo_imports_no_io_libraries():
-    code = ("import sys, uvs.servo, uvs.sim, uvs.render, uvs.features; "
+    code = ("import sys, uvs.servo, uvs.world.sim, uvs.world.render, uvs.vision.affine, "
+            "uvs.vision.tracking; "
             "print([m for m in ('mcap', 'matplotlib', 'click', 'yaml') if m in sys.modules])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from uvs.bench import with_method
+from uvs.bench.trials import with_method
 from uvs.records import Actuators, Measurement
-from uvs.run import Run, run_spec
+from uvs.runs.run import Run, run_spec
 from uvs.servo import Controller, ServoConfig
-from uvs.spec import load_spec
+from uvs.spec.schema import load_spec
 
 # method -> most moves allowed (measured: 35/195/14 on fig3a, 33/111/22 on fig3b)
 BUDGET = {"calibration": 60, "perturbation": 400, "broyden": 40}

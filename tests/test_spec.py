@@ -5,9 +5,9 @@ import pytest
 from click.testing import CliRunner
 from pydantic import ValidationError
 
-from uvs.cli import main
+from uvs.cli.commands import main
 from uvs.errors import SpecError
-from uvs.spec import load_spec, parse_spec
+from uvs.spec.schema import load_spec, parse_spec
 
 VALID = textwrap.dedent("""
     name: t
@@ -86,7 +86,7 @@ def _expect_exit_2(path, key, words):
 
 
 def test_readme_ranges_table_is_the_schema_output():
-    from uvs.spec_ranges import ranges_table
+    from uvs.spec.ranges import ranges_table
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     assert ranges_table() in readme, "README: refresh the table with `uvs schema --ranges`"

@@ -22,8 +22,8 @@ LIMIT = 200_000  # bytes per PNG
 
 def run_log(name: str, tmp: Path):
     from uvs.log import read_log
-    from uvs.session import logged_run
-    from uvs.spec import load_spec
+    from uvs.runs.session import logged_run
+    from uvs.spec.schema import load_spec
 
     spec, text = load_spec(ROOT / "experiments" / f"{name}.yaml")
     path = tmp / f"{name}.mcap"
@@ -37,11 +37,11 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=30)
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args()
-    from uvs import plots
-    from uvs.bench import make_jobs
-    from uvs.executors import run_jobs
-    from uvs.quiver import FieldSpec, compute_field
-    from uvs.spec import load_spec
+    from uvs.bench.executors import run_jobs
+    from uvs.bench.trials import make_jobs
+    from uvs.plots import figures as plots
+    from uvs.runs.quiver import FieldSpec, compute_field
+    from uvs.spec.schema import load_spec
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -74,7 +74,7 @@ def main() -> None:
                                        field.depths, result.target, result.ambiguous,
                                        tmp / f"{fig}.png")
             keep(path, f"{fig}-quiver.png")
-        from uvs.run import make_scene
+        from uvs.runs.run import make_scene
 
         for fig in ("fig3a-realistic", "fig4-realistic"):  # one camera frame at the start
             import cv2

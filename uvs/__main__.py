@@ -1,3 +1,3 @@
-from uvs.cli import main
+from uvs.cli.commands import main
 
 main()

@@ -66,7 +66,7 @@ class RunLog:
                  method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
                  joint_names: tuple[str, ...] = (), links=None, live=None):
         self.path = Path(path)
-        self.live = live  # a uvs.live.LiveServer: every message goes there too, same bytes
+        self.live = live  # a uvs.log.live.LiveServer: every message goes there too, same bytes
         self._stream, self._writer, image_schema = _open(self.path, run_meta, 8 * 1024 * 1024)
         self.method, self.names, self.labels = method, actuator_names, omega_labels
         # joint names and a function joints -> (L, 3) link origins, for robots with joints

@@ -1,4 +1,4 @@
-"""Servo settings as plain frozen values (spec.py builds them; the servo imports no YAML)."""
+"""Servo settings as plain frozen values (uvs.spec builds them; the servo imports no YAML)."""
 
 from __future__ import annotations
 

@@ -15,13 +15,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from uvs.geometry import invert, look_at, transform
-from uvs.landmarks import Landmark
 from uvs.robots.free_flyer import FreeFlyer
-from uvs.run import make_scene
+from uvs.runs.run import make_scene
 from uvs.servo.loop import ServoLoop
 from uvs.servo.sweep import calibrate
-from uvs.sim import Scene
-from uvs.spec import Spec
+from uvs.spec.schema import Spec
+from uvs.world.landmarks import Landmark
+from uvs.world.sim import Scene
 
 S_PLANE = np.diag([1.0, 1.0, -1.0])
 
@@ -155,7 +155,7 @@ def compute_field(spec: Spec, field: FieldSpec, projection: str | None = None, j
     samples: list[Sample] = []
     results: Iterable[list[Sample]]
     if jobs > 1:
-        from uvs.executors import quiet_worker
+        from uvs.runs.workers import quiet_worker
 
         pool = ProcessPoolExecutor(jobs, initializer=quiet_worker)
         results = pool.map(_chunk, args)

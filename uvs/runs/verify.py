@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from uvs.contours import ContourFeatures
 from uvs.log import LogData
-from uvs.projective import appearance_of
 from uvs.records import Move
-from uvs.spec import parse_spec
+from uvs.spec.schema import parse_spec
+from uvs.vision.contours import ContourFeatures
+from uvs.vision.projective import appearance_of
 
 
 class Verifier:

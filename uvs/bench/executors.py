@@ -6,20 +6,14 @@ them; they come back in job order.
 
 from __future__ import annotations
 
-import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
-from uvs.bench import Job, Trial, run_job
+from uvs.bench.trials import Job, Trial, run_job
 from uvs.errors import UvsError
+from uvs.runs.workers import quiet_worker
 
 CONNECT_TIMEOUT = 3  # seconds to reach a Dask scheduler before giving up
-
-
-def quiet_worker() -> None:
-    """Initializer of local worker processes: Ctrl-C reaches the whole process group, but only
-    the parent answers it (and cancels the work); workers printing tracebacks would not."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,

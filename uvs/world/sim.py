@@ -10,15 +10,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from uvs.camera import Intrinsics, depths, project
-from uvs.contours import ContourFeatures
 from uvs.errors import TargetViewError
-from uvs.landmarks import Landmark
-from uvs.projective import appearance_of
 from uvs.records import Measurement
-from uvs.render import degrade, render, render_view
-from uvs.scene_render import Camera, Look
-from uvs.tracking import TrackedContours
+from uvs.vision.contours import ContourFeatures
+from uvs.vision.projective import appearance_of
+from uvs.vision.tracking import TrackedContours
+from uvs.world.camera import Intrinsics, depths, project
+from uvs.world.landmarks import Landmark
+from uvs.world.render import degrade, render, render_view
+from uvs.world.scene_render import Camera, Look
 
 
 class Scene:

@@ -6,7 +6,7 @@ import csv
 from collections import defaultdict
 from pathlib import Path
 
-from uvs.bench import Trial, summarise
+from uvs.bench.trials import Trial, summarise
 
 COLUMNS = ("method", "appearance", "noise", "start", "status", "success", "moves", "path_ratio",
            "position_error", "orientation_error", "steady_position_error",

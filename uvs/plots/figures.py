@@ -294,7 +294,7 @@ def quiver_figure(positions: np.ndarray, movement: np.ndarray, away: np.ndarray,
 
 def bench_figures(trials, out: Path, fmt: str = "png") -> list[Path]:
     """Success against noise, the distribution of moves, and path ratios, per method."""
-    from uvs.report import groups
+    from uvs.bench.report import groups
 
     by = groups(trials)
     methods = sorted({m for m, _ in by})

@@ -21,11 +21,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from uvs.contours import Region
 from uvs.errors import TargetViewError
-from uvs.features import Affine, invariants
-from uvs.moments import affine_from_moments, image_moments
 from uvs.records import Measurement
+from uvs.vision.affine import Affine, invariants
+from uvs.vision.contours import Region
+from uvs.vision.moments import affine_from_moments, image_moments
 
 MIN_AREA = 20  # px
 CONTRAST_WEIGHT = 5.0  # score per unit of |log| contrast change on a whole-image search

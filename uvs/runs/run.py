@@ -8,16 +8,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uvs.baselines.ibvs_servo import IbvsController, beliefs_of
 from uvs.geometry import euler_to_matrix, motion, position_error, rotation_angle_deg, transform
-from uvs.ibvs_servo import IbvsController, beliefs_of
 from uvs.records import Move, Outcome
 from uvs.robots.actuation import Actuation
 from uvs.robots.free_flyer import FreeFlyer
 from uvs.robots.scorbot import ScorbotER7
-from uvs.scene_render import Look
 from uvs.servo import Controller
-from uvs.sim import Scene
-from uvs.spec import Spec
+from uvs.spec.schema import Spec
+from uvs.world.scene_render import Look
+from uvs.world.sim import Scene
 
 
 @dataclass(frozen=True)

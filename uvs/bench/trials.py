@@ -12,12 +12,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from uvs.camera import depths, project
+from uvs.baselines.ibvs import Gain
 from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
-from uvs.ibvs import Gain
-from uvs.run import Run, run_spec
-from uvs.spec import Spec
+from uvs.runs.run import Run, run_spec
+from uvs.spec.schema import Spec
+from uvs.world.camera import depths, project
 
 METHODS = ("perturbation", "calibration", "broyden", "ibvs")
 MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is declared empty
@@ -27,7 +27,7 @@ def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain |
                  on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None):
     """CALIBRATED BASELINE on a uvs scene: ``spec`` run with ``servo.method: ibvs`` (see
     :mod:`uvs.ibvs_servo`) from ``start2world``; ``gain`` overrides ``servo.ibvs``'s. Returns a
-    :class:`~uvs.run.RunResult`; ``on_pose(cam2world, target2world)`` after every step."""
+    :class:`~uvs.runs.run.RunResult`; ``on_pose(cam2world, target2world)`` after every step."""
     servo = {"method": "ibvs"}
     if gain is not None:
         servo["ibvs"] = spec.servo.ibvs.model_copy(update={"gain": gain.value,
@@ -162,7 +162,7 @@ def run_job(job: Job) -> Trial:
     elif job.log_dir:
         from pathlib import Path
 
-        from uvs.session import logged_run
+        from uvs.runs.session import logged_run
 
         tag = "".join(f"-{k.split('.')[-1]}{v}" for k, v in job.sweep)
         tag = "".join(c if c.isalnum() or c in "-_.," else "_" for c in tag)

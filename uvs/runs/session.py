@@ -14,8 +14,8 @@ from uvs import __version__
 from uvs.log import RunLog, utc_stamp
 from uvs.records import Move
 from uvs.robots.scorbot import JOINT_NAMES, ScorbotER7, link_frames
-from uvs.run import Run, RunResult
-from uvs.spec import Spec
+from uvs.runs.run import Run, RunResult
+from uvs.spec.schema import Spec
 
 
 class Interrupts:
@@ -78,8 +78,8 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
     ``interrupts`` (the CLI's SIGINT and SIGTERM) interrupt the computation at once and wait
     for a record being written; a KeyboardInterrupt is handled too. Either ends the run with
     status ``interrupted`` and a finished, readable file. ``run_options`` go to
-    :class:`~uvs.run.Run` (a bench's start pose and noise). ``live`` (a
-    :class:`uvs.live.LiveServer`) gets every message the log gets.
+    :class:`~uvs.runs.run.Run` (a bench's start pose and noise). ``live`` (a
+    :class:`uvs.log.live.LiveServer`) gets every message the log gets.
     """
     run = Run(spec, render=True, **run_options)
     meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.ibvs import Gain, interaction_matrix, normalised
+from uvs.baselines.ibvs import Gain, interaction_matrix, normalised
 from uvs.records import Measurement, Move, Outcome
 
 NOTE = "calibrated IBVS"
@@ -34,7 +34,7 @@ class Beliefs:
 
 
 class IbvsController:
-    """Same interface as :class:`uvs.servo.Controller` for :class:`uvs.run.Run`."""
+    """Same interface as :class:`uvs.servo.Controller` for :class:`uvs.runs.run.Run`."""
 
     def __init__(self, measure: Callable[[], Measurement], actuate: Callable[[np.ndarray], object],
                  count: int, beliefs: Beliefs, desired_px: list[np.ndarray], tolerance: float,

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from uvs.camera import Intrinsics, to_camera
 from uvs.errors import TargetViewError
 from uvs.geometry import transform
-from uvs.landmarks import Landmark
-from uvs.render import coverage, image_polygon
+from uvs.world.camera import Intrinsics, to_camera
+from uvs.world.landmarks import Landmark
+from uvs.world.render import coverage, image_polygon
 
 TEXTURE = 1024  # texels a side of the background tile
 TILES = 3  # the tile repeated TILES x TILES: about 3,000 px at the target view

@@ -7,8 +7,8 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
-from uvs.camera import Intrinsics, project_camera, to_camera
-from uvs.landmarks import Landmark
+from uvs.world.camera import Intrinsics, project_camera, to_camera
+from uvs.world.landmarks import Landmark
 
 NEAR = 1e-6  # near clipping plane, as a fraction of the landmark's largest depth
 FOREGROUND = 255

@@ -21,7 +21,7 @@ class BadInput(click.ClickException):
 
 
 def _load(path: str):
-    from uvs.spec import load_spec
+    from uvs.spec.schema import load_spec
 
     try:
         return load_spec(path)
@@ -109,9 +109,9 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
     """Redraw a quiver figure from a field log alone."""
     import numpy as np
 
-    from uvs.plots import quiver_figure
-    from uvs.quiver import FieldSpec, Sample, assemble
-    from uvs.spec import parse_spec, with_appearance
+    from uvs.plots.figures import quiver_figure
+    from uvs.runs.quiver import FieldSpec, Sample, assemble
+    from uvs.spec.schema import parse_spec, with_appearance
 
     if field.state != "complete":
         click.echo(f"warning: {log} is {field.state} ("
@@ -158,9 +158,9 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
 def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, port: int,
         pace: float) -> None:
     """Run the experiment SPEC (default: experiments/default.yaml) and print a summary."""
-    from uvs.outputs import check_file
-    from uvs.run import run_spec
-    from uvs.session import Interrupts, default_log_path, logged_run
+    from uvs.cli.outputs import check_file
+    from uvs.runs.run import run_spec
+    from uvs.runs.session import Interrupts, default_log_path, logged_run
 
     if no_log and log_path:
         raise BadInput("--log and --no-log: give one of them")
@@ -175,7 +175,7 @@ def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, po
                           default_log_path(loaded), inputs=[spec])
     server = None
     if live:
-        from uvs.live import LiveServer
+        from uvs.log.live import LiveServer
 
         server = LiveServer(host, port)
         click.echo(f"live: {server.url} (Foxglove: open connection, Foxglove WebSocket)")
@@ -229,9 +229,9 @@ def replay(logs: tuple[str, ...], out_dir: str | None, fmt: str, verify: bool,
 
 def _replay_several(logs: tuple[str, ...], out_dir: str | None, fmt: str, verify: bool,
                     repair_to: str | None) -> None:
+    from uvs.cli.outputs import check_folder
     from uvs.log import log_kind, read_log
-    from uvs.outputs import check_folder
-    from uvs.plots import trajectories
+    from uvs.plots.figures import trajectories
 
     if repair_to:
         raise BadInput("--repair: give one log to repair")
@@ -259,8 +259,8 @@ def _replay_several(logs: tuple[str, ...], out_dir: str | None, fmt: str, verify
 
 def _replay_one(log: str, out_dir: str | None, fmt: str, verify: bool,
                 repair_to: str | None) -> None:
+    from uvs.cli.outputs import check_file, check_folder
     from uvs.log import log_kind, read_field, read_log, repair
-    from uvs.outputs import check_file, check_folder
 
     if repair_to:
         check_file("--repair", repair_to, inputs=[log])
@@ -274,7 +274,7 @@ def _replay_one(log: str, out_dir: str | None, fmt: str, verify: bool,
         return
     verifier = None
     if verify:
-        from uvs.verify import Verifier
+        from uvs.runs.verify import Verifier
 
         def check(move, data) -> None:
             nonlocal verifier
@@ -304,13 +304,13 @@ def _replay_one(log: str, out_dir: str | None, fmt: str, verify: bool,
         count = repair(log, repair_to)
         click.echo(f"repaired: {repair_to} ({count} messages)")
     if verify:
-        from uvs.verify import Verifier
+        from uvs.runs.verify import Verifier
 
         click.echo((verifier or Verifier(data)).report())
     if not data.moves:
         click.echo("no moves recovered: no figures")
         return
-    from uvs.plots import replay_figures
+    from uvs.plots.figures import replay_figures
 
     target = Path(out_dir) if out_dir else Path(log).with_name(Path(log).stem + "-figures")
     for path in replay_figures(data, target, fmt):
@@ -356,10 +356,10 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
            data_path: str | None,
            log_path: str | None, linear: bool, jobs: int) -> None:
     """Draw the movement field of the full estimated Jacobian (the paper's Figure 6)."""
-    from uvs.outputs import check_file
-    from uvs.plots import quiver_figure
-    from uvs.quiver import FieldSpec, compute_field, save_data
-    from uvs.spec import with_appearance
+    from uvs.cli.outputs import check_file
+    from uvs.plots.figures import quiver_figure
+    from uvs.runs.quiver import FieldSpec, compute_field, save_data
+    from uvs.spec.schema import with_appearance
 
     z = _numbers("--depths", depths, -1e4, 1e4, 10)
     loaded, text = _load(spec)
@@ -442,11 +442,11 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
           appearance: str | None, sweeps: tuple[str, ...], jobs: int, scheduler: str | None,
           out_dir: str | None, logs: bool) -> None:
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
-    from uvs.bench import METHODS, make_jobs
-    from uvs.executors import run_jobs
-    from uvs.outputs import check_folder
-    from uvs.plots import bench_figures
-    from uvs.report import table, write_csv
+    from uvs.bench.executors import run_jobs
+    from uvs.bench.report import table, write_csv
+    from uvs.bench.trials import METHODS, make_jobs
+    from uvs.cli.outputs import check_folder
+    from uvs.plots.figures import bench_figures
 
     names = [m.strip() for m in methods.split(",")]
     if not methods.strip() or any(not m for m in names):
@@ -457,7 +457,7 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     twice = [m for i, m in enumerate(names) if m in names[:i]]
     if twice:
         raise BadInput(f"--methods: {twice[0]} is given twice")
-    from uvs.spec import with_appearance
+    from uvs.spec.schema import with_appearance
 
     levels = _numbers("--noise", noise, 0.0, 100.0, 20)
     loaded, _text = _load(spec)
@@ -469,7 +469,7 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     out = check_folder("--out" if out_dir else "log.dir", out_dir or
                        Path(loaded.log.dir) / f"bench-{loaded.name}")
     log_dir = str((out / "logs").resolve()) if logs and not moving else ""
-    from uvs.variants import parse_sweep, variants
+    from uvs.spec.variants import parse_sweep, variants
 
     combos = variants(loaded, [parse_sweep(text) for text in sweeps]) if sweeps \
         else [((), loaded)]
@@ -503,11 +503,11 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
 def schema(ranges: bool) -> None:
     """Print the JSON Schema of experiment specs (for editors)."""
     if ranges:
-        from uvs.spec_ranges import ranges_table
+        from uvs.spec.ranges import ranges_table
 
         click.echo(ranges_table())
         return
-    from uvs.spec import Spec
+    from uvs.spec.schema import Spec
 
     json.dump(Spec.model_json_schema(), sys.stdout, indent=2)
     click.echo()

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from uvs.spec import Spec
+from uvs.spec.schema import Spec
 
 
 def _num(x: float) -> str:

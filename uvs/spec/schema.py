@@ -1,6 +1,6 @@
 """YAML experiment specs: validated, frozen, with errors that name the file and key path.
 
-:func:`load_spec` returns a :class:`Spec` (the text read and parsed by :mod:`uvs.specfile`); its
+:func:`load_spec` returns a :class:`Spec` (the text read and parsed by :mod:`uvs.spec.file`); its
 ``landmarks()``, ``intrinsics()``, ``start_pose()``, ``target_pose()`` and ``servo_config()``
 build the plain objects the simulator and controller use.
 
@@ -20,14 +20,14 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from uvs.camera import Intrinsics, depths
 from uvs.errors import SpecError
 from uvs.geometry import euler_to_matrix, look_at, transform
-from uvs.landmarks import Landmark, preset_vertices
 from uvs.layout import FeatureLayout
-from uvs.moments import affine_from_moments, polygon_moments
 from uvs.servo.config import ServoConfig
-from uvs.specfile import load_yaml, read_text
+from uvs.spec.file import load_yaml, read_text
+from uvs.vision.moments import affine_from_moments, polygon_moments
+from uvs.world.camera import Intrinsics, depths
+from uvs.world.landmarks import Landmark, preset_vertices
 
 # World lengths (positions, vertices, directions) and angles: bounded so that no product of
 # them overflows; a scene a thousand times larger than the paper's fits easily.
@@ -60,7 +60,7 @@ class CameraSpec(Strict):
 
     @model_validator(mode="after")
     def _no_fold(self) -> CameraSpec:
-        from uvs.camera import radial_fold
+        from uvs.world.camera import radial_fold
 
         w, h = self.resolution
         r_max = 0.5 * float(np.hypot(w, h)) / self.focal_length

@@ -14,12 +14,18 @@ import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from uvs.align import TargetRegion
 from uvs.errors import TargetViewError
-from uvs.features import Affine, invariants
-from uvs.moments import Moments, affine_from_moments, complex_moments, image_moments, whitening
-from uvs.projective import Homography, normalise, projective_invariants
 from uvs.records import Measurement
+from uvs.vision.affine import Affine, invariants
+from uvs.vision.align import TargetRegion
+from uvs.vision.moments import (
+    Moments,
+    affine_from_moments,
+    complex_moments,
+    image_moments,
+    whitening,
+)
+from uvs.vision.projective import Homography, normalise, projective_invariants
 
 THRESHOLD = 128
 MARGIN = 3  # px around a component that still count as its (anti-aliased, blurred) edge

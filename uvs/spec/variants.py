@@ -13,8 +13,8 @@ from typing import Any
 from pydantic import BaseModel
 
 from uvs.errors import SpecError, UvsError
-from uvs.spec import Spec, spec_from_mapping
-from uvs.specfile import load_yaml
+from uvs.spec.file import load_yaml
+from uvs.spec.schema import Spec, spec_from_mapping
 
 Sweep = tuple[str, list[Any]]  # a dotted key and its values
 

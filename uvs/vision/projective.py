@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.features import Affine, affine_from_invariants, affine_from_points, invariants
+from uvs.vision.affine import Affine, affine_from_invariants, affine_from_points, invariants
 
 
 @dataclass(frozen=True)

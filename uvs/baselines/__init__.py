@@ -1,0 +1,1 @@
+"""The CALIBRATED baseline: classical IBVS with the true intrinsics and depths."""

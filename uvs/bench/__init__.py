@@ -1,0 +1,1 @@
+"""The Monte-Carlo bench: seeded starts, jobs and trials, executors, reports."""

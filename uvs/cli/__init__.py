@@ -1,0 +1,1 @@
+"""The uvs command line (the only click import)."""

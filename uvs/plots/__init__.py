@@ -1,0 +1,1 @@
+"""Figures from logs and bench results (the only matplotlib import)."""

@@ -1,0 +1,1 @@
+"""A run built from a spec, logged, verified; the movement field."""

@@ -1,0 +1,1 @@
+"""Experiment specs: the schema, reading YAML files, value ranges, sweep variants."""

@@ -1,0 +1,1 @@
+"""From images to appearance: affine and projective invariants, contours, moments, tracking."""

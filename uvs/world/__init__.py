@@ -1,0 +1,1 @@
+"""The simulated world: camera, landmarks, plain and realistic rendering, the scene."""
