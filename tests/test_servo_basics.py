@@ -3,6 +3,7 @@ import importlib
 import inspect
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -58,10 +59,11 @@ def test_default_converges(experiments):
     assert result.outcome.moves <= 80
 
 
-SERVO_MODULES = ["uvs.servo", "uvs.servo.methods"] + [
-    f"uvs.servo.{name}" for name in ("config", "limits", "noise", "loop", "sweep", "fixation",
-                                     "settle", "controller")] + [
-    f"uvs.servo.methods.{name}" for name in ("calibration", "perturbation", "broyden")]
+SERVO_DIR = Path(importlib.import_module("uvs.servo").__file__).parent
+# every module of the servo package, the rooms added later included
+SERVO_MODULES = sorted(
+    ".".join(("uvs", *p.relative_to(SERVO_DIR.parent).with_suffix("").parts))
+    .removesuffix(".__init__") for p in SERVO_DIR.rglob("*.py"))
 
 
 def test_controller_sees_no_ground_truth():
@@ -70,12 +72,13 @@ def test_controller_sees_no_ground_truth():
     # (the layout says where each parameter sits in omega: no ground truth)
     assert params == ["measure", "actuate", "actuators", "config", "calibrated_camera", "layout"]
     # ... and its modules import nothing that knows the world.
+    assert len(SERVO_MODULES) >= 14 and "uvs.servo.stopping" in SERVO_MODULES
     for module in SERVO_MODULES:
         tree = ast.parse(inspect.getsource(importlib.import_module(module)))
         imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
         allowed = {"__future__", "collections", "collections.abc", "dataclasses", "functools",
-                   "numpy",
+                   "numpy", "typing",
                    "uvs.records", "uvs.layout", *SERVO_MODULES}
         assert imported <= allowed, (module, imported - allowed)
 

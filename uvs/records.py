@@ -11,9 +11,10 @@ import numpy as np
 class Measurement:
     """What the camera tells the controller after a move: all it ever sees.
 
-    ``omega`` is the (6n,) appearance vector; ``fixation_point`` the (2,) image position (px) of
-    the mean landmark centroid and ``fixation_target`` its position in the target image. ``ok`` is
-    False when a landmark could not be measured, with ``reason`` saying which and why.
+    ``omega`` is the (6n,) appearance vector ((8n,) with projective appearance);
+    ``fixation_point`` the (2,) image position (px) of the mean landmark centroid and
+    ``fixation_target`` its position in the target image. ``ok`` is False when a landmark
+    could not be measured, with ``reason`` saying which and why.
     """
 
     omega: np.ndarray
@@ -59,10 +60,10 @@ class Move:
     move: int  # 1-based count of commanded motions
     kind: str  # initial | calibration | perturbation | step | fixation
     command: np.ndarray  # (m,) actuator command of this move
-    omega: np.ndarray  # (6n,) appearance after the move
+    omega: np.ndarray  # (6n,) or (8n,) appearance after the move
     step_limit: np.ndarray  # (m,) limits in force
     axis: int | None = None  # perturbed or calibrated actuator
-    jacobian: np.ndarray | None = None  # (6n, k) current estimate
+    jacobian: np.ndarray | None = None  # (6n or 8n, k) current estimate
     jacobian_axes: tuple[int, ...] = ()  # actuator of each Jacobian column
     updated_column: int | None = None  # actuator whose column changed this move (-1: all)
     note: str = ""

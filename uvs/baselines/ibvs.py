@@ -52,6 +52,13 @@ class Gain:
         return span * np.exp(-self.slope * x / span) + self.at_infinity
 
 
+def control_law(lmat: np.ndarray, error: np.ndarray, gain: Gain) -> np.ndarray:
+    """The camera velocity (v, omega) of the exponential decrease of the feature ``error``:
+    ``-lambda pinv(L) e``, with ``lambda`` from ``gain`` (constant or adaptive)."""
+    direction = np.linalg.pinv(lmat) @ error
+    return -gain(direction) * direction
+
+
 def exponential_map(velocity: np.ndarray, dt: float) -> np.ndarray:
     """``cam_new2cam``: the rigid motion of constant velocity (v, omega) over ``dt`` (SE(3)
     exponential, as ViSP's vpExponentialMap::direct)."""
@@ -117,8 +124,7 @@ def simulate(points_world: np.ndarray, cam2world: np.ndarray, desired_xy: np.nda
         errors.append(float(np.linalg.norm(e)))
         if done(xy, e):
             return IbvsRun(k, True, pose, errors)
-        lmat = interaction_matrix(xy, z if desired_depth is None else desired_depth)
-        direction = np.linalg.pinv(lmat) @ e
-        v = -gain(direction) * direction
+        v = control_law(interaction_matrix(xy, z if desired_depth is None else desired_depth),
+                        e, gain)
         pose = pose @ step(v)
     return IbvsRun(max_steps, False, pose, errors)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.baselines.ibvs import Gain, interaction_matrix, normalised
+from uvs.baselines.ibvs import Gain, control_law, interaction_matrix, normalised
 from uvs.records import Measurement, Move, Outcome
 
 NOTE = "calibrated IBVS"
@@ -87,8 +87,7 @@ class IbvsController:
                 return
             xy = (np.vstack(meas.points) - b.principal_point) / b.focal_length
             e = (xy - self.desired).ravel()
-            direction = np.linalg.pinv(interaction_matrix(xy, b.depths())) @ e
-            v = -b.gain(direction) * direction
+            v = control_law(interaction_matrix(xy, b.depths()), e, b.gain)
             if not np.all(np.isfinite(v)):
                 self._stop("diverged", f"move {self.moves}: velocity not finite")
                 return

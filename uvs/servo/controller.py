@@ -17,9 +17,10 @@ from uvs.layout import FeatureLayout
 from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo.config import ServoConfig
 from uvs.servo.fixation import Fixation
-from uvs.servo.loop import ServoLoop, Settle, Stop
+from uvs.servo.loop import ServoLoop
 from uvs.servo.methods import METHODS
 from uvs.servo.settle import settle
+from uvs.servo.stopping import Settle, Stop
 
 
 class Controller(ServoLoop):

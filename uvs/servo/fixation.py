@@ -9,12 +9,14 @@ axes, the best-conditioned pair chosen from measured motion at the start.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 
 import numpy as np
 
 from uvs.records import Measurement, Move
-from uvs.servo.loop import ServoLoop, Stop
+from uvs.servo.estimate import difference_column, secant_correction
+from uvs.servo.loop import ServoLoop
+from uvs.servo.stopping import Stop
 
 
 class Fixation:
@@ -28,7 +30,7 @@ class Fixation:
         self.candidates = candidates
         self.calibrated_camera = calibrated_camera
         self.jacobian: np.ndarray | None = None  # (2, 2) fixation point per axis
-        self.columns: np.ndarray | None = None  # (6n, 2) omega per fixation axis
+        self.columns: np.ndarray | None = None  # (rows, 2) omega per fixation axis: 6n or 8n
 
     @staticmethod
     def error(loop: ServoLoop) -> np.ndarray:
@@ -68,10 +70,10 @@ class Fixation:
                 if g is None:
                     return None
                 change = layout.fixation_error(meas.omega) - before
-                g += np.outer(change - g @ step, step) / float(step @ step)
+                g += secant_correction(change - g @ step, step)
                 if cols is not None:
                     full = meas.omega - omega_before
-                    cols += np.outer(full - cols @ step, step) / float(step @ step)
+                    cols += secant_correction(full - cols @ step, step)
                 return None
 
             yield from loop.move(loop.command(step, fa), "fixation", update=update)
@@ -81,14 +83,7 @@ class Fixation:
         each) and fixate with the pair whose 2 x 2 motion is best conditioned; the others are
         servoed. On an arm this is robot-independent: whichever two joints move the image
         point along independent directions from this pose."""
-        cols, full = {}, {}
-        for j in self.candidates:
-            before, omega_before = self.error(loop), loop.last.omega
-            cmd = np.zeros(loop.actuators.count)
-            cmd[j] = loop.perturbation[j]
-            yield from loop.move(cmd, "fixation", axis=j, note="choosing fixation axes")
-            cols[j] = (self.error(loop) - before) / loop.perturbation[j]
-            full[j] = (loop.last.omega - omega_before) / loop.perturbation[j]
+        cols, full = yield from self._probe(loop, self.candidates, "choosing fixation axes")
         best, pair = -1.0, self.candidates[:2]
         for i, a in enumerate(self.candidates):
             for b in self.candidates[i + 1:]:
@@ -101,18 +96,23 @@ class Fixation:
         self.columns = np.column_stack([full[pair[0]], full[pair[1]]])
 
     def _measure_jacobian(self, loop: ServoLoop) -> Iterator[Move]:
-        g = np.zeros((2, 2))
-        full = np.zeros((loop.last.omega.size, 2))
-        for col, j in enumerate(loop.fixation_axes):
-            delta = loop.perturbation[j]
+        cols, full = yield from self._probe(loop, loop.fixation_axes)
+        self.jacobian = np.column_stack([cols[j] for j in loop.fixation_axes])
+        self.columns = np.column_stack([full[j] for j in loop.fixation_axes])
+
+    def _probe(self, loop: ServoLoop, axes: tuple[int, ...], note: str = ""
+               ) -> Generator[Move, None, tuple[dict[int, np.ndarray], dict[int, np.ndarray]]]:
+        """One deliberate move of each of ``axes`` by its perturbation size; the fixation
+        point's (2,) and omega's (rows,) motion per unit of each, by finite differences."""
+        cols, full = {}, {}
+        for j in axes:
             before, omega_before = self.error(loop), loop.last.omega
             cmd = np.zeros(loop.actuators.count)
-            cmd[j] = delta
-            yield from loop.move(cmd, "fixation", axis=j)
-            g[:, col] = (self.error(loop) - before) / delta
-            full[:, col] = (loop.last.omega - omega_before) / delta
-        self.jacobian = g
-        self.columns = full
+            cmd[j] = loop.perturbation[j]
+            yield from loop.move(cmd, "fixation", axis=j, note=note)
+            cols[j] = difference_column(self.error(loop), before, loop.perturbation[j])
+            full[j] = difference_column(loop.last.omega, omega_before, loop.perturbation[j])
+        return cols, full
 
     def effect(self, loop: ServoLoop, part: np.ndarray) -> np.ndarray:
         """Predicted change of omega caused by a move's fixation part."""

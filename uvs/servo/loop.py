@@ -10,8 +10,6 @@ stopping rules; the methods (:mod:`uvs.servo.methods`) decide what to command.
 
 from __future__ import annotations
 
-import dataclasses
-from collections import deque
 from collections.abc import Callable, Generator
 
 import numpy as np
@@ -19,36 +17,13 @@ import numpy as np
 from uvs.layout import FeatureLayout
 from uvs.records import Actuators, Measurement, Move
 from uvs.servo import noise
+from uvs.servo.averaging import mean_of_frames
 from uvs.servo.config import ServoConfig
 from uvs.servo.limits import StepLimits
+from uvs.servo.stopping import StallRule, Stop, check_end, limiting
 
 MoveGen = Generator[Move, None, Measurement]
 Update = Callable[[Measurement], "int | None"]
-
-
-class Stop(Exception):
-    """Ends a run: raised inside the move machinery, caught by the controller."""
-
-    def __init__(self, status: str, reason: str):
-        super().__init__(reason)
-        self.status, self.reason = status, reason
-
-
-class Settle(Exception):
-    """|omega| reached the noise floor: average the remaining error out (uvs.servo.settle)."""
-
-    def __init__(self, reason: str):
-        super().__init__(reason)
-        self.reason = reason
-
-
-def rising(norms: list[float], best: float) -> bool:
-    """|omega| grows over these cycle-end values: it rose in at least three cycles of four,
-    ending more than 10% above where the window began and above the best seen (a value
-    wandering about a floor rises about half the time)."""
-    if len(norms) < 2 or norms[-1] <= max(1.1 * norms[0], best):
-        return False
-    return float(np.mean(np.diff(norms) > 0)) >= 0.75
 
 
 class ServoLoop:
@@ -72,10 +47,8 @@ class ServoLoop:
         self.jacobian: np.ndarray | None = None
         self.last = Measurement(omega=np.zeros(0))
         self.omega0 = 1.0
-        self._best = np.inf  # the best |omega| at the end of a cycle (the stall rule)
         self.best_norm, self.best_move = np.inf, 0  # the best |omega| of any move
-        self._cycle_norms: deque[float] = deque(maxlen=config.divergence_cycles)
-        self._stalled = 0
+        self._stall = StallRule(config)
         self._lost = 0
         self.noise = np.zeros(0)
         self.noise_norm = 0.0
@@ -156,7 +129,7 @@ class ServoLoop:
         command = np.asarray(command, float)
         self._actuate(command)
         self.moves += 1
-        meas = self._measure_frames(frames)
+        meas = mean_of_frames(self._measure, frames, self._count_frame)
         self.recovered = False
         if not meas:
             return (yield from self._recover(command, kind, axis, meas))
@@ -171,7 +144,7 @@ class ServoLoop:
         if norm < self.best_norm:
             self.best_norm, self.best_move = norm, self.moves
         yield self.record(command, kind, axis, meas.omega, updated, note, frames)
-        self._check_end(norm)
+        check_end(self, norm)
         return meas
 
     def rest(self, frames: int) -> MoveGen:
@@ -179,30 +152,8 @@ class ServoLoop:
         return self.move(np.zeros(self.actuators.count), "rest", frames=frames,
                          note=f"{frames} frames averaged at rest")
 
-    def _measure_frames(self, frames: int) -> Measurement:
-        """One measurement, or the mean of ``frames`` taken at rest (noise / sqrt(frames)).
-
-        A frame in which a landmark could not be measured is left out of the mean; when fewer
-        than half of the frames were measured, the measurement fails with the last reason.
-        """
-        first = self._measure()
+    def _count_frame(self) -> None:
         self.frames += 1
-        if frames <= 1 or not first:
-            return first
-        samples, failed = [first], first
-        for _ in range(frames - 1):
-            again = self._measure()
-            self.frames += 1
-            if again and again.omega.shape == first.omega.shape:
-                samples.append(again)
-            elif not again:
-                failed = again
-        if 2 * len(samples) < frames:
-            return dataclasses.replace(failed, reason=f"{failed.reason} ({frames - len(samples)} "
-                                       f"of {frames} frames at rest)")
-        return dataclasses.replace(
-            first, omega=np.mean([m.omega for m in samples], axis=0),
-            fixation_point=np.mean([m.fixation_point for m in samples], axis=0))
 
     def _recover(self, command: np.ndarray, kind: str, axis: int | None,
                  meas: Measurement) -> MoveGen:
@@ -223,22 +174,6 @@ class ServoLoop:
         self.last, self.recovered, self.last_frames = back, True, 1
         return back
 
-    def _check_end(self, norm: float) -> None:
-        """The stopping rules after every measured move of |omega| = ``norm``: converged (or,
-        with measured noise, at the noise floor: settle first), or diverged past
-        ``divergence.factor``."""
-        cfg = self.config
-        if norm < self.tolerance and self.noise_norm > 0 and not self.settling \
-                and cfg.settle_moves > 0 and self.jacobian is not None:
-            raise Settle(f"|omega| = {norm:.3g} < tolerance {self.tolerance:.3g} (the measured "
-                         f"noise floor)")
-        if norm < self.tolerance and not self.settling:
-            raise Stop("converged", f"|omega| = {norm:.3g} < tolerance {self.tolerance:.3g}"
-                       + (" (the measured noise floor)" if self.tolerance > cfg.tolerance else ""))
-        if norm > cfg.divergence_factor * self.omega0:
-            raise Stop("diverged", f"move {self.moves}: |omega| = {norm:.3g} exceeds "
-                       f"{cfg.divergence_factor:g} x its initial {self.omega0:.3g}")
-
     def record(self, command, kind, axis, omega, updated, note, frames: int = 1) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
         axes = self.axes if jac is not None else ()
@@ -249,51 +184,15 @@ class ServoLoop:
     @property
     def stalled_cycles(self) -> int:
         """Cycles since the last new best |omega|."""
-        return self._stalled
+        return self._stall.stalled
 
     def end_cycle(self) -> None:
-        """The stall rule at the end of each cycle of the method: after ``divergence.cycles``
-        cycles without a new best |omega|, the run ends ``diverged`` if |omega| is rising over
-        those cycles, else ``stalled``, saying what limits it."""
-        norm = self.norm()
-        self._cycle_norms.append(norm)
-        if norm < self._best * (1.0 - 1e-3):
-            self._best, self._stalled = norm, 0
-            return
-        self._stalled += 1
-        cycles = self.config.divergence_cycles
-        if self._stalled < cycles:
-            return
-        if rising(list(self._cycle_norms), self._best):
-            raise Stop("diverged", f"|omega| rising over the last {cycles} cycles: "
-                       f"{self._cycle_norms[0]:.3g} -> {norm:.3g} (best "
-                       f"{self.best_norm:.3g} at move {self.best_move})")
-        raise Stop("stalled", f"no improvement on the best |omega| = {self.best_norm:.3g} "
-                   f"(move {self.best_move}) for {self._stalled} cycles (now {norm:.3g}); "
-                   + self.limiting())
+        """The stall rule at the end of each cycle of the method (:class:`StallRule`)."""
+        self._stall.end_cycle(self)
 
     def limiting(self) -> str:
-        """What the controller can tell about what limits the precision here: the measured
-        noise floor, the estimated Jacobian's conditioning on the servoed rows (axis units
-        scaled by the perturbation sizes) and step limits held at their floor."""
-        notes = []
-        if self.noise_norm > 0:
-            notes.append(f"|omega| is {self.best_norm / self.noise_norm:.3g} x the measured "
-                         f"noise floor {self.noise_norm:.3g}")
-        if self.jacobian is not None and self.rows.size:
-            scaled = self.jacobian[self.rows] * self.perturbation[list(self.axes)]
-            sv = np.linalg.svd(scaled, compute_uv=False)
-            cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
-            notes.append(f"the estimated Jacobian's condition number is {cond:.3g}"
-                         + (" (near-singular: some motion barely changes omega)"
-                            if cond > 1e3 else ""))
-        low = self.limits.current <= self.limits.base / self.config.limit_range * (1 + 1e-9)
-        if self.config.adaptive and np.any(low):
-            names = [self.actuators.names[j] for j in np.flatnonzero(low)]
-            notes.append("step limits at their floor on " + ", ".join(names))
-        if not notes:
-            notes.append("the tolerance may be tighter than these measurements allow")
-        return "; ".join(notes)
+        """What limits the precision here, as far as the controller can tell."""
+        return limiting(self)
 
     # -- shared pieces of the methods ----------------------------------------------------
     def command(self, values: np.ndarray, axes: tuple[int, ...] | None = None) -> np.ndarray:

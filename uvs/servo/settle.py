@@ -10,7 +10,8 @@ import numpy as np
 from uvs.records import Move
 from uvs.servo import noise
 from uvs.servo.fixation import Fixation
-from uvs.servo.loop import ServoLoop, Stop
+from uvs.servo.loop import ServoLoop
+from uvs.servo.stopping import Stop
 from uvs.servo.sweep import calibrate
 
 OFF_FLOOR = 3.0  # an averaged |omega| this many times its own noise is an error to correct

@@ -8,6 +8,7 @@ from collections.abc import Generator
 import numpy as np
 
 from uvs.records import Measurement, Move
+from uvs.servo.estimate import difference_column
 from uvs.servo.loop import ServoLoop
 from uvs.servo.noise import NOISE_MARGIN
 
@@ -69,7 +70,7 @@ def calibrate(loop: ServoLoop, sign: float = 1.0, scale: float = 1.0,
             total += delta
 
             def update(meas: Measurement, col=col, j=j, delta=delta, before=before) -> int:
-                jac[:, col] = (meas.omega - before) / delta
+                jac[:, col] = difference_column(meas.omega, before, delta)
                 return j
 
             cmd = np.zeros(loop.actuators.count)

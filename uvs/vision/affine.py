@@ -7,6 +7,7 @@ and ``(tx, ty)`` the centroid displacement divided by the image width.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,11 @@ class Affine:
 
     matrix: np.ndarray  # (2, 2)
     translation: np.ndarray  # (2,) centroid displacement, px
+
+
+def fixation_point(centroids: Sequence[np.ndarray]) -> np.ndarray:
+    """(2,) the fixation point: the mean of the landmarks' (2,) image centroids."""
+    return np.mean(centroids, axis=0)
 
 
 def affine_from_points(target: np.ndarray, current: np.ndarray) -> Affine:

@@ -16,7 +16,7 @@ from scipy.optimize import linear_sum_assignment
 
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
-from uvs.vision.affine import Affine, invariants
+from uvs.vision.affine import Affine, fixation_point, invariants
 from uvs.vision.align import TargetRegion
 from uvs.vision.moments import (
     Moments,
@@ -161,6 +161,6 @@ class ContourFeatures:
             omega.append(projective_invariants(Homography(
                 normalise(fit.matrix, ct, self.width), ct, self.width, spread)))
         self.previous = current
-        point = np.mean([c.moments.centroid for c in current], axis=0) - self.offset
-        target = np.mean([t.moments.centroid for t in self.target], axis=0) - self.offset
+        point = fixation_point([c.moments.centroid for c in current]) - self.offset
+        target = fixation_point([t.moments.centroid for t in self.target]) - self.offset
         return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)

@@ -2,13 +2,18 @@
 previous image region through textured backgrounds, shading, distractors and exposure changes.
 
 For every landmark, in a window around where it was (the whole image on the first frame after
-the target view), the grey-level threshold is chosen from that window's own histogram (Otsu),
-the connected regions of the landmark's polarity (brighter or darker than its surroundings, as
-in the target view) are candidates, and the one whose affine-invariant moment signature, size
-and position best match the landmark's previous region is taken. Its moments are weighted by
-the local contrast, ``(I - background) / (foreground - background)`` clipped to [0, 1], so a
-uniform change of light or exposure does not move them. A landmark whose best candidate does
-not match, or is not clearly better than the next, is a falsy failure with its reason.
+the target view, trying several thresholds between the target view's greys and Otsu's), the
+grey-level threshold is chosen from that window's own histogram (Otsu), and the connected
+regions of the landmark's polarity (brighter or darker than its surroundings, as in the target
+view) are candidates, as thresholded and with what touches the landmark split off (a band
+around its own grey, and necks under twice NECK px cut). Candidates are ranked by how well their
+affine-invariant moment signature, size and position match the landmark's previous region; each
+within the signature bound is then checked against the landmark's shape (the target outline
+mapped by the moment estimate, at most MAX_MISMATCH of its area off), and the best that passes
+is taken. Its moments are weighted by the local contrast, ``(I - background) / (foreground -
+background)`` clipped to [0, 1], so a uniform change of light or exposure does not move them. A
+landmark with no candidate that matches and has its shape, or with a rival of its shape scored
+near it, is a falsy failure with its reason.
 
 Which regions of the target image are landmarks is designated once, as a user would point at
 them: the simulator gives the landmarks' pixels at the target pose (``designations``).
@@ -23,9 +28,9 @@ import numpy as np
 
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
-from uvs.vision.affine import Affine, invariants
+from uvs.vision.affine import Affine, fixation_point, invariants
 from uvs.vision.contours import Region
-from uvs.vision.moments import affine_from_moments, image_moments
+from uvs.vision.moments import AffineEstimate, affine_from_moments, image_moments
 
 MIN_AREA = 20  # px
 CONTRAST_WEIGHT = 5.0  # score per unit of |log| contrast change on a whole-image search
@@ -211,6 +216,14 @@ def _split_necks(mask: np.ndarray, neck: int) -> np.ndarray:
     return (grown > 0) & ~border
 
 
+class _Lost(Exception):
+    """A landmark was not found in a frame: the measurement fails with ``reason``."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
 class TrackedContours:
     """Omega of each landmark from images with backgrounds, light, distractors, exposure."""
 
@@ -256,99 +269,118 @@ class TrackedContours:
                 min(y1 + pad, shape[0]))
 
     def measure(self, image: np.ndarray) -> Measurement:
+        """Omega of every landmark in ``image``, or a failure saying which landmark was lost
+        and why (the next frame then searches the whole image)."""
         current: list[Region] = []
         omega: list[np.ndarray] = []
-        notes = []
+        notes: list[str] = []
         # the change of overall brightness since the target view, for whole-image searches
         gain = max(float(np.median(image)), 1.0) / self.target_median \
             if any(t.previous is None for t in self.tracks) else 1.0
-        for i, track in enumerate(self.tracks):
-            prev = track.previous
-            box = (0, 0, image.shape[1], image.shape[0]) if prev is None else \
-                self._grow(prev.box, image.shape, MARGIN_FRACTION, MARGIN_PX)
-            ref_area = (prev or track.target).moments.area
-            # as thresholded, and with touching regions split off (by a band around the
-            # landmark's own grey, and at narrow necks); what matches best is kept
-            if prev is None:  # the whole image, whose histogram is mostly background: try
-                # thresholds between the target view's landmark and surround greys (scaled by
-                # the change of overall brightness) and Otsu's
-                band = self._band(track.inside * gain, track.contrast * gain)
-                trials = [(lv, b) for lv in self._levels(track, gain) for b in (None, band)]
-                areas = (ref_area / 8.0, ref_area * 8.0)
-            else:
-                band = self._band(prev.grey, prev.contrast)
-                trials = [(None, None), (None, band)]
-                areas = (ref_area / 3.0, ref_area * 3.0)
-            ref = prev or track.target
-            expect = None if prev is not None else track.contrast * gain
-            # each trial's candidates with their scores, sorted: (score, index)
-            best: tuple[list[tuple[float, int]], list[Region], float,
-                        tuple[float, float] | None] | None = None
-            for level_try, band_try in trials:
-                if prev is not None and band_try is not None and best is not None \
-                        and _clear(best[0]):
-                    continue  # tracked, and clear as thresholded: nothing to split off
-                found, used = _candidates(image, box, track.bright, self.frame, areas,
-                                          level_try, band_try, 0 if band_try is None else NECK)
-                ranked = sorted((self._score(ref, c, prev is not None, expect), j)
-                                for j, c in enumerate(found))
-                top = ranked[0][0] if ranked else np.inf
-                if best is None or top < (best[0][0][0] if best[0] else np.inf):
-                    best = (ranked, found, used, band_try)
-            assert best is not None
-            scored, cands, level, used_band = best
-            track.threshold = level
-            notes.append(f"L{i} threshold {level:.0f}"
-                         + ("" if used_band is None else
-                            f" band {used_band[0]:.0f}-{used_band[1]:.0f}"))
-            bound = MAX_SIGNATURE + (2.0 if prev else 0.0)
-            if not scored or scored[0][0] > bound:
-                self._lost()
-                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: no region "
-                                   f"in its window matches it (threshold {level:.0f}, "
-                                   f"{len(cands)} candidate(s))")
-            # each candidate within the bound, in score order, against the landmark's shape
-            checked = []
-            for score, j in scored:
-                if score > bound:
-                    break
-                c = cands[j]
-                est = affine_from_moments(track.target.moments, c.moments,
-                                          target_whitened=track.target.whitened)
-                checked.append((score, c, est, shape_mismatch(
-                    track.outline, track.target, c, est.matrix, est.translation)))
-            shaped = [t for t in checked if t[3] <= MAX_MISMATCH]
-            if not shaped:
-                self._lost()
-                score, c, est, mismatch = checked[0]
-                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: "
-                                   + (est.reason if not est else
-                                      f"its region does not have its shape ({mismatch:.1%} "
-                                      f"of the target region mapped by the estimate differs, "
-                                      f"over {MAX_MISMATCH:.0%}): hidden in part, merged, or "
-                                      f"another shape"))
-            if len(shaped) > 1 and _rival(shaped[0][0], shaped[1][0]):
-                self._lost()
-                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i} cannot be "
-                                   f"told apart from another region of its shape (scores "
-                                   f"{shaped[0][0]:.2f} and {shaped[1][0]:.2f})")
-            _score, region, est, mismatch = shaped[0]
-            notes[i] += f" mismatch {mismatch:.3f}"
-            if self.bounded and region.touches_border:
-                self._lost()
-                return Measurement(np.zeros(0), ok=False,
-                                   reason=f"landmark {i} is partly outside the image")
-            if not est:
-                self._lost()
-                return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
-            current.append(region)
-            omega.append(invariants(Affine(est.matrix, est.translation), self.width))
+        try:
+            for i, track in enumerate(self.tracks):
+                region, est = self._find(i, track, image, gain, notes)
+                current.append(region)
+                omega.append(invariants(Affine(est.matrix, est.translation), self.width))
+        except _Lost as lost:
+            self._lost()
+            return Measurement(np.zeros(0), ok=False, reason=lost.reason)
         for track, c in zip(self.tracks, current, strict=True):
             track.previous = c
         self.note = ", ".join(notes)
-        point = np.mean([c.moments.centroid for c in current], axis=0) - self.offset
-        target = np.mean([t.target.moments.centroid for t in self.tracks], axis=0) - self.offset
+        point = fixation_point([c.moments.centroid for c in current]) - self.offset
+        target = fixation_point([t.target.moments.centroid for t in self.tracks]) - self.offset
         return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)
+
+    def _find(self, i: int, track: Track, image: np.ndarray, gain: float,
+              notes: list[str]) -> tuple[Region, AffineEstimate]:
+        """Landmark ``i``'s region in ``image`` and its affine estimate from the target view:
+        the search, then the shape check; raises :class:`_Lost` with the reason otherwise."""
+        prev = track.previous
+        scored, cands, level, used_band = self._search(track, image, gain)
+        track.threshold = level
+        notes.append(f"L{i} threshold {level:.0f}"
+                     + ("" if used_band is None else
+                        f" band {used_band[0]:.0f}-{used_band[1]:.0f}"))
+        bound = MAX_SIGNATURE + (2.0 if prev else 0.0)
+        if not scored or scored[0][0] > bound:
+            raise _Lost(f"landmark {i}: no region in its window matches it (threshold "
+                        f"{level:.0f}, {len(cands)} candidate(s))")
+        checked = self._shape_check(track, scored, cands, bound)
+        shaped = [t for t in checked if t[3] <= MAX_MISMATCH]
+        if not shaped:
+            score, c, est, mismatch = checked[0]
+            raise _Lost(f"landmark {i}: " + (
+                est.reason if not est else
+                f"its region does not have its shape ({mismatch:.1%} of the target region "
+                f"mapped by the estimate differs, over {MAX_MISMATCH:.0%}): hidden in part, "
+                f"merged, or another shape"))
+        if len(shaped) > 1 and _rival(shaped[0][0], shaped[1][0]):
+            raise _Lost(f"landmark {i} cannot be told apart from another region of its shape "
+                        f"(scores {shaped[0][0]:.2f} and {shaped[1][0]:.2f})")
+        _score, region, est, mismatch = shaped[0]
+        notes[i] += f" mismatch {mismatch:.3f}"
+        if self.bounded and region.touches_border:
+            raise _Lost(f"landmark {i} is partly outside the image")
+        if not est:
+            raise _Lost(f"landmark {i}: {est.reason}")
+        return region, est
+
+    def _search(self, track: Track, image: np.ndarray, gain: float
+                ) -> tuple[list[tuple[float, int]], list[Region], float,
+                           tuple[float, float] | None]:
+        """The candidates for a landmark, ranked: in the window about its last region (or the
+        whole image), as thresholded and with touching regions split off (by a band around
+        the landmark's own grey, and at narrow necks). Returns the best trial's (score, index)
+        ranking, its candidates, the threshold and the band it used."""
+        prev = track.previous
+        box = (0, 0, image.shape[1], image.shape[0]) if prev is None else \
+            self._grow(prev.box, image.shape, MARGIN_FRACTION, MARGIN_PX)
+        ref_area = (prev or track.target).moments.area
+        if prev is None:  # the whole image, whose histogram is mostly background: try
+            # thresholds between the target view's landmark and surround greys (scaled by
+            # the change of overall brightness) and Otsu's
+            band = self._band(track.inside * gain, track.contrast * gain)
+            trials = [(lv, b) for lv in self._levels(track, gain) for b in (None, band)]
+            areas = (ref_area / 8.0, ref_area * 8.0)
+        else:
+            band = self._band(prev.grey, prev.contrast)
+            trials = [(None, None), (None, band)]
+            areas = (ref_area / 3.0, ref_area * 3.0)
+        ref = prev or track.target
+        expect = None if prev is not None else track.contrast * gain
+        # each trial's candidates with their scores, sorted: (score, index)
+        best: tuple[list[tuple[float, int]], list[Region], float,
+                    tuple[float, float] | None] | None = None
+        for level_try, band_try in trials:
+            if prev is not None and band_try is not None and best is not None \
+                    and _clear(best[0]):
+                continue  # tracked, and clear as thresholded: nothing to split off
+            found, used = _candidates(image, box, track.bright, self.frame, areas,
+                                      level_try, band_try, 0 if band_try is None else NECK)
+            ranked = sorted((self._score(ref, c, prev is not None, expect), j)
+                            for j, c in enumerate(found))
+            top = ranked[0][0] if ranked else np.inf
+            if best is None or top < (best[0][0][0] if best[0] else np.inf):
+                best = (ranked, found, used, band_try)
+        assert best is not None
+        return best
+
+    @staticmethod
+    def _shape_check(track: Track, scored: list[tuple[float, int]], cands: list[Region],
+                     bound: float) -> list[tuple[float, Region, AffineEstimate, float]]:
+        """Each candidate within the signature ``bound``, in score order, with its affine
+        estimate and its mismatch against the landmark's shape."""
+        checked = []
+        for score, j in scored:
+            if score > bound:
+                break
+            c = cands[j]
+            est = affine_from_moments(track.target.moments, c.moments,
+                                      target_whitened=track.target.whitened)
+            checked.append((score, c, est, shape_mismatch(
+                track.outline, track.target, c, est.matrix, est.translation)))
+        return checked
 
     @property
     def previous(self) -> list[Region] | None:

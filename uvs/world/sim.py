@@ -12,7 +12,9 @@ import numpy as np
 
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
+from uvs.vision.affine import fixation_point
 from uvs.vision.contours import ContourFeatures
+from uvs.vision.extractor import contour_extractor
 from uvs.vision.projective import appearance_of
 from uvs.vision.tracking import TrackedContours
 from uvs.world.camera import Intrinsics, depths, project
@@ -42,7 +44,7 @@ class Scene:
         if target_points is None:
             raise TargetViewError("a landmark is not visible from the target pose")
         self.target_points: list[np.ndarray] = target_points
-        self.fixation_target = np.mean([p.mean(axis=0) for p in self.target_points], axis=0)
+        self.fixation_target = fixation_point([p.mean(axis=0) for p in self.target_points])
         self.contours: ContourFeatures | TrackedContours | None = None
         w, h = intrinsics.width, intrinsics.height
         # Unbounded field of view for contours: a canvas padded by half the image on each side
@@ -54,12 +56,11 @@ class Scene:
         if features == "contours":
             self.target_image = self.target_view(target2world, target_frames, look)
             inset = (self.pad, self.pad, self.pad + w, self.pad + h)
-            if self.camera is not None:  # a realistic scene: landmarks tracked by windows
-                marks = self.camera.designations(self.landmarks, target2world, self.canvas)
-                self.contours = TrackedContours(self.target_image, marks, w, inset)
-            else:
-                self.contours = ContourFeatures(self.target_image, len(self.landmarks), w,
-                                                inset, bounded=True, appearance=appearance)
+            # a realistic scene: landmarks designated in the target view, tracked by windows
+            marks = None if self.camera is None else \
+                self.camera.designations(self.landmarks, target2world, self.canvas)
+            self.contours = contour_extractor(self.target_image, len(self.landmarks), w, inset,
+                                              marks, appearance)
 
     def target_view(self, target2world: np.ndarray, frames: int,
                     look: Look | None) -> np.ndarray:
@@ -124,7 +125,7 @@ class Scene:
                                        reason=f"landmark {i} is partly outside the image")
         omega = np.concatenate([appearance_of(t, p, w, self.appearance)
                                 for t, p in zip(self.target_points, pts, strict=True)])
-        point = np.mean([p.mean(axis=0) for p in pts], axis=0)
+        point = fixation_point([p.mean(axis=0) for p in pts])
         return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,
                            points=tuple(pts))
 

@@ -3,11 +3,12 @@ move (after Jaegersand & Nelson), with small exciting perturbations."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
 from uvs.records import Measurement, Move
+from uvs.servo.estimate import secant_correction
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
 from uvs.servo.noise import NOISE_MARGIN
@@ -29,36 +30,98 @@ INITIAL_SWEEP = 0.25
 STALL_RECALIBRATE = 10  # cycles without a new best |omega| before a fresh sweep
 
 
+class Secant:
+    """Broyden's update after a step, with its guards: in axis units normalised by ``scale``
+    (the perturbation sizes); a move too small to carry information, or whose effect would be
+    lost in the noise, is not used; one whose observed change disagrees with the prediction by
+    more than ``REJECT_RATIO`` times the change itself is rejected and counted."""
+
+    REJECT_RATIO = 5.0
+
+    def __init__(self, scale: np.ndarray):
+        self.scale = scale
+        self.rejected = 0  # rejections in a row
+
+    def updater(self, c: ServoLoop, jac: np.ndarray, step: np.ndarray, before: np.ndarray,
+                fixing: np.ndarray | float) -> Callable[[Measurement], int | None]:
+        """The update of ``jac`` (in place) once the step's measurement comes: ``fixing`` is
+        the predicted change caused by the fixation part of the move, taken out first."""
+        rows = c.rows
+
+        def update(meas: Measurement) -> int | None:
+            change = meas.omega - before - fixing  # the servo axes' part of the change
+            unit = step / self.scale
+            if float(unit @ unit) < 1e-6:
+                return None
+            if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * c.noise_norm:
+                return None  # the move's effect would be lost in the measurement noise
+            residual = change - jac @ step
+            if np.linalg.norm(residual[rows]) > self.REJECT_RATIO * np.linalg.norm(change[rows]):
+                self.rejected += 1
+                return None
+            self.rejected = 0
+            jac[:] += secant_correction(residual, step, self.scale)
+            return -1
+
+        return update
+
+
+class Trust:
+    """The trust factor on the step limits: a step reaches at most ``factor`` of them. It
+    halves when a step reduces |omega| by less than a quarter of what the estimate predicted,
+    grows back (doubling, up to 1) when the prediction holds, and falls to a quarter when a
+    step lost sight of a landmark; never below 1e-3."""
+
+    def __init__(self) -> None:
+        self.factor = 1.0
+
+    def bound(self, c: ServoLoop, step: np.ndarray) -> np.ndarray:
+        """``step`` shortened so that no axis goes past ``factor`` of its step limit."""
+        reach = float(np.max(np.abs(step) / c.step_limit[list(c.axes)]))
+        return step * (self.factor / reach) if reach > self.factor else step
+
+    def judge(self, predicted: float, actual: float, noise_norm: float) -> None:
+        """After a step: the predicted and the actual decrease of |omega| on the servoed rows
+        (a prediction within 3x the noise is untestable and leaves the factor as it is)."""
+        if predicted > max(3.0 * noise_norm, 0.0):
+            ratio = actual / predicted
+            if ratio < 0.25:
+                self.factor = max(self.factor * 0.5, 1e-3)
+            elif ratio > 0.75:
+                self.factor = min(self.factor * 2.0, 1.0)
+
+    def lost(self) -> None:
+        self.factor = max(self.factor * 0.25, 1e-3)
+
+
 def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     """Secant updates of the whole Jacobian after every move, within a trust region.
 
     Guards: the update is made in axis units normalised by the perturbation sizes (so that
     translations and rotations weigh alike); a move too small to carry information, or whose
-    observed change disagrees with the prediction by more than ``reject_ratio`` times the change
-    itself, is not used; three rejections in a row, or a condition number of the normalised
-    Jacobian above ``condition_max``, or STALL_RECALIBRATE cycles without a new best |omega|
-    trigger a fresh calibration sweep (and reset the trust factor). A trust factor on the
-    step limits halves when a step reduces |omega| by less than a quarter of what the estimate
-    predicted, and grows back when the prediction holds, so a stale estimate cannot overshoot.
+    observed change disagrees with the prediction by more than ``REJECT_RATIO`` times the
+    change itself, is not used (:class:`Secant`); three rejections in a row, or a condition
+    number of the normalised Jacobian above ``condition_max``, or STALL_RECALIBRATE cycles
+    without a new best |omega| trigger a fresh calibration sweep (and reset the trust factor).
+    A trust factor on the step limits (:class:`Trust`) keeps a stale estimate from
+    overshooting.
     """
-    reject_ratio = 5.0
     cfg = c.config
     scale = c.perturbation[list(c.axes)]
+    secant = Secant(scale)
     yield from fix.fixate(c)
     jac = yield from calibrate(c, 1.0, INITIAL_SWEEP, c.precise_frames())
     k = len(c.axes)
-    turn, sign, rejected, trust = 0, 1.0, 0, 1.0
+    turn, sign, trust = 0, 1.0, Trust()
     while True:
         yield from fix.fixate(c)
         stalled = c.stalled_cycles in (STALL_RECALIBRATE, 2 * STALL_RECALIBRATE)
-        if rejected >= 3 or stalled or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
+        if secant.rejected >= 3 or stalled \
+                or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
             sign = -sign
             jac = yield from calibrate(c, sign, error_scale(c), c.precise_frames())
-            rejected, trust = 0, 1.0
-        step = c.limit(gain(c) * c.solve(jac))
-        reach = float(np.max(np.abs(step) / c.step_limit[list(c.axes)]))
-        if reach > trust:
-            step = step * (trust / reach)
+            secant.rejected, trust = 0, Trust()
+        step = trust.bound(c, c.limit(gain(c) * c.solve(jac)))
         excite = np.zeros(k)
         excite[turn] = sign * cfg.excitation * perturbation_size(c, c.axes[turn], jac[:, turn])
         step = c.limit(step + excite)
@@ -73,33 +136,10 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         cmd, fix_part = fix.step_command(c, step, jac)
         fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
 
-        def update(meas: Measurement, step=step, before=before, jac=jac,
-                   rows=rows, fixing=fixing) -> int | None:
-            nonlocal rejected
-            change = meas.omega - before - fixing  # the servo axes' part of the change
-            unit = step / scale
-            if float(unit @ unit) < 1e-6:
-                return None
-            if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * c.noise_norm:
-                return None  # the move's effect would be lost in the measurement noise
-            residual = change - jac @ step
-            if np.linalg.norm(residual[rows]) > reject_ratio * np.linalg.norm(change[rows]):
-                rejected += 1
-                return None
-            rejected = 0
-            jac[:] += np.outer(residual, unit / scale) / float(unit @ unit)
-            return -1
-
-        yield from c.move(cmd, "step", update=update)
+        yield from c.move(cmd, "step", update=secant.updater(c, jac, step, before, fixing))
         if c.recovered:  # the step lost sight of a landmark and was undone: be more careful
-            trust = max(trust * 0.25, 1e-3)
-            c.end_cycle()
-            continue
-        actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
-        if predicted > max(3.0 * c.noise_norm, 0.0):  # smaller is untestable in the noise
-            ratio = actual / predicted
-            if ratio < 0.25:
-                trust = max(trust * 0.5, 1e-3)
-            elif ratio > 0.75:
-                trust = min(trust * 2.0, 1.0)
+            trust.lost()
+        else:
+            actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
+            trust.judge(predicted, actual, c.noise_norm)
         c.end_cycle()

@@ -18,8 +18,8 @@ def calibration(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     Noise-free, the sweep's moves shrink with the remaining error (full-size moves leave a
     floor near |omega| = 1e-4: the step must undo the sweep's own excursion with a Jacobian
     whose error grows with the move). With measured noise they stay full size: a column's
-    precision grows with its move (fig3a, 200 starts at 0.5 px: scaled sweeps 96% success
-    and 235 median moves, full-size 100% and 209)."""
+    precision grows with its move (measured on fig3a, 200 starts at 0.5 px, at commit 3844577,
+    before frames were averaged at rest: scaled sweeps 96% success, full-size 100%)."""
     sign = 1.0
     jac = None
     while True:

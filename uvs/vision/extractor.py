@@ -1,0 +1,29 @@
+"""The contour extractor of a run, chosen in one place: the plain one for scenes of landmarks on
+black, the tracker for scenes that look like a camera's. The simulated scene and ``uvs replay
+--verify`` both build theirs here, so a log is checked by the extractor that measured it."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from uvs.vision.contours import ContourFeatures
+from uvs.vision.tracking import TrackedContours
+
+
+def contour_extractor(target_image: np.ndarray, count: int, width: int,
+                      inset: tuple[int, int, int, int] | None,
+                      designations: Sequence[np.ndarray] | None = None,
+                      appearance: str = "affine") -> ContourFeatures | TrackedContours:
+    """The extractor for ``count`` landmarks whose target view is ``target_image``.
+
+    ``designations`` (one boolean mask of the target image per landmark, where a user pointed
+    at it) marks a realistic scene: its landmarks are tracked (:class:`TrackedContours`, affine
+    appearance only). Without them the landmarks are the ``count`` largest regions of the
+    target view (:class:`ContourFeatures`). ``inset`` is the camera's frame on a padded canvas.
+    """
+    if designations is not None:
+        return TrackedContours(target_image, list(designations), width, inset)
+    return ContourFeatures(target_image, count, width, inset, bounded=True,
+                           appearance=appearance)
