@@ -193,3 +193,17 @@ def test_projective_contours_servo(experiments, tmp_path):
     data = read_log(log)
     assert data.labels[-2:] == ["L0.px", "L0.py"]
     assert "recomputed from recorded images" in verify_log(data)
+
+
+@pytest.mark.parametrize("command", [
+    ["bench", "--starts", "2", "--methods", "broyden", "--noise", "0"],
+    ["quiver", "--grid", "2", "--depths", "-5"]])
+def test_projective_override_refused_with_a_scene_on_every_path(experiments, tmp_path, command):
+    # a realistic scene's contours are tracked with affine appearance only: the --appearance
+    # override is checked like the spec's own key (it was a traceback in servo/sweep.py)
+    out = ["--out", str(tmp_path / ("o" if command[0] == "bench" else "o.png"))]
+    res = CliRunner().invoke(main, [command[0], str(experiments / "fig3a-realistic.yaml"),
+                                    *command[1:], "--appearance", "projective", *out])
+    assert res.exit_code == 2, res.output
+    assert "--appearance: scene:" in res.output and "appearance: affine" in res.output
+    assert "Traceback" not in res.output and not (tmp_path / "o").exists()

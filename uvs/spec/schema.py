@@ -516,9 +516,6 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
         spec = spec.model_copy(update={"scene": scene.model_copy(update={
             "background": scene.background.model_copy(update={
                 "image": str(target.resolve())})})})
-    if spec.scene.active and spec.features == "contours" and spec.appearance == "projective":
-        raise SpecError(path, "scene", "the projective alignment compares grey levels, which "
-                        "light and exposure change: use appearance: affine with a scene")
     if spec.servo.method == "ibvs" and spec.robot.model != "free_flyer":
         raise SpecError(path, "servo.method", "ibvs, the calibrated baseline, drives the free "
                         "flyer only (it would need the arm's kinematic Jacobian)")
@@ -535,8 +532,12 @@ def with_appearance(spec: Spec, appearance: str | None, path: str = "<spec>") ->
 
 
 def check_appearance(spec: Spec, path: str) -> None:
+    """Projective appearance needs four vertices a landmark, and no scene with contours."""
     if spec.appearance != "projective":
         return
+    if spec.scene.active and spec.features == "contours":
+        raise SpecError(path, "scene", "the projective alignment compares grey levels, which "
+                        "light and exposure change: use appearance: affine with a scene")
     for i, lm in enumerate(spec.landmarks):
         if len(lm.polygon()) < 4:
             raise SpecError(path, f"landmarks[{i}].vertices", "appearance: projective fits a "
