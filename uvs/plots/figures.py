@@ -192,7 +192,8 @@ def contours(data: LogData, out: Path, fmt: str = "png") -> Path:
         ax.set_xlim(0, shape[1])
         ax.set_ylim(shape[0], 0)
     ax.set_aspect("equal")
-    ax.legend()
+    if ax.get_legend_handles_labels()[0]:  # nothing found above the threshold: no legend
+        ax.legend()
     ax.set_title("landmark contours")
     return _save(fig, out, "contours", fmt, _note(data))
 
