@@ -103,6 +103,31 @@ def test_a_target_view_that_cannot_be_recorded_exits_2(tmp_path):
     assert "landmark 0" in out.output
 
 
+def test_verify_measures_a_realistic_log_with_the_tracker_the_run_used(experiments, tmp_path):
+    # the plain extractor sees the textured backdrop, not the landmark: --verify used it for
+    # every contour log and ended "the target image shows 0 landmark region(s)"
+    import yaml
+    from click.testing import CliRunner
+
+    from uvs.cli.commands import main
+
+    raw = yaml.safe_load((experiments / "fig3a-realistic.yaml").read_text())
+    raw["camera"].update(grey_noise=0, blur=0, field_of_view="bounded")
+    raw["scene"]["exposure"]["flicker"] = 0
+    raw["servo"]["max_moves"] = 5
+    spec = tmp_path / "quiet.yaml"
+    spec.write_text(yaml.safe_dump(raw))
+    log = tmp_path / "q.mcap"
+    assert CliRunner().invoke(main, ["run", str(spec), "--log", str(log)]).exit_code == 0
+    out = CliRunner().invoke(main, ["replay", str(log), "--verify", "--out",
+                                    str(tmp_path / "fig")])
+    assert out.exit_code == 0, out.output
+    line = next(s for s in out.output.splitlines() if s.startswith("verify:"))
+    assert "6 moves recomputed from recorded images, tracked as in the run" in line, line
+    # what is left is the tracker's own frame-to-frame variation (its windows' thresholds)
+    assert float(line.rsplit(" ", 1)[1]) < 1e-3, line
+
+
 def _touching(lm: Landmark, grey_albedo: float, overlap_px: float, depth: float = 1.0):
     """A frame with ``lm`` and a triangle of its own size whose tip overlaps the landmark's
     first vertex by ``overlap_px``, of albedo ``grey_albedo`` (at ``depth``: nearer than the

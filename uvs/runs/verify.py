@@ -7,15 +7,21 @@ import numpy as np
 
 from uvs.log import LogData
 from uvs.records import Move
+from uvs.runs.run import look_of
 from uvs.spec.schema import parse_spec
 from uvs.vision.contours import ContourFeatures
+from uvs.vision.extractor import contour_extractor
 from uvs.vision.projective import appearance_of
+from uvs.vision.tracking import TrackedContours
+from uvs.world.sim import canvas_of, designations
 
 
 class Verifier:
     """Largest difference between recorded omega and omega recomputed from the record.
 
-    Contours: from the recorded images, tracked from the recorded target image as in the run.
+    Contours: from the recorded images, measured from the recorded target image by the
+    extractor the run used (:func:`~uvs.vision.extractor.contour_extractor`; in a realistic
+    scene the tracker, taught with the landmarks' pixels in the target view).
     Points: from the recorded image points. Built from what the log holds before its moves
     (the spec, the target image or points); :meth:`add` each move, then :meth:`report`.
     """
@@ -23,7 +29,8 @@ class Verifier:
     def __init__(self, data: LogData):
         self.data, self.worst, self.checked = data, 0.0, 0
         self.problem = ""
-        self.features: ContourFeatures | None = None
+        self.features: ContourFeatures | TrackedContours | None = None
+        self.tracked = False
         if not data.spec_text:
             self.problem = "the log holds no spec"
             return
@@ -38,12 +45,17 @@ class Verifier:
             # with an unbounded field of view the features were computed on a canvas padded by
             # ``pad`` on each side, rebuilt here with black borders (exact while the landmarks
             # stay inside the frame)
-            self.pad = 0 if spec.camera.field_of_view == "bounded" else self.width // 2
+            self.pad, canvas = canvas_of(spec.intrinsics(),
+                                         spec.camera.field_of_view == "bounded", "contours")
             h, w = data.target_image.shape
             inset = (self.pad, self.pad, w + self.pad, h + self.pad)
-            self.features = ContourFeatures(self._canvas(data.target_image),
-                                            len(spec.landmarks), self.width, inset,
-                                            appearance=spec.appearance)
+            look = look_of(spec)  # a realistic scene: tracked, as in the run
+            marks = None if look is None else designations(
+                look, spec.landmark_objects(), spec.cam2world("target"), canvas)
+            self.features = contour_extractor(self._canvas(data.target_image),
+                                              len(spec.landmarks), self.width, inset, marks,
+                                              spec.appearance)
+            self.tracked = marks is not None
         elif not data.target_points:
             self.problem = "the log holds no target points to recompute from"
 
@@ -73,7 +85,8 @@ class Verifier:
     def report(self) -> str:
         if self.problem:
             return f"verify: {self.problem}"
-        source = "images" if self.features is not None else "points"
+        source = "points" if self.features is None else \
+            "images, tracked as in the run" if self.tracked else "images"
         return f"verify: {self.checked} moves recomputed from recorded {source}; largest " \
                f"|omega| difference {self.worst:.3g}"
 

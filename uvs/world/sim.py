@@ -23,6 +23,24 @@ from uvs.world.render import degrade, render, render_view
 from uvs.world.scene_render import Camera, Look
 
 
+def canvas_of(intrinsics: Intrinsics, bounded: bool, features: str) -> tuple[int, Intrinsics]:
+    """The pad and the intrinsics of the canvas images are made on: with contours and an
+    unbounded field of view, padded by half the image width on each side (so a landmark
+    partly outside the frame is still measured whole); else the camera's own."""
+    pad = 0 if bounded or features != "contours" else intrinsics.width // 2
+    w, h = intrinsics.width, intrinsics.height
+    return pad, Intrinsics(w + 2 * pad, h + 2 * pad, intrinsics.focal_length,
+                           intrinsics.projection, intrinsics.distortion)
+
+
+def designations(look: Look, landmarks: Sequence[Landmark], target2world: np.ndarray,
+                 canvas: Intrinsics) -> list[np.ndarray]:
+    """Each landmark's pixels in the target view of a realistic scene (where a user would
+    point at it): what the tracker is taught with."""
+    return Camera(look, landmarks, target2world, canvas).designations(landmarks, target2world,
+                                                                      canvas)
+
+
 class Scene:
     """Landmarks seen by a camera; measures omega against a target view recorded at start-up."""
 
@@ -47,10 +65,7 @@ class Scene:
         self.fixation_target = fixation_point([p.mean(axis=0) for p in self.target_points])
         self.contours: ContourFeatures | TrackedContours | None = None
         w, h = intrinsics.width, intrinsics.height
-        # Unbounded field of view for contours: a canvas padded by half the image on each side
-        self.pad = 0 if bounded or features != "contours" else w // 2
-        self.canvas = Intrinsics(w + 2 * self.pad, h + 2 * self.pad, intrinsics.focal_length,
-                                 intrinsics.projection, intrinsics.distortion)
+        self.pad, self.canvas = canvas_of(intrinsics, bounded, features)
         self.camera = Camera(look, self.landmarks, target2world, self.canvas) \
             if look is not None and features == "contours" else None
         if features == "contours":
