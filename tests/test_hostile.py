@@ -266,6 +266,15 @@ def test_truncated_field_log_is_said_truncated(tmp_path, experiments):
     assert "truncated" in out.output and "of 25 grid poses" in out.output
 
 
+def test_quiver_refuses_a_depth_in_or_behind_the_landmark_plane(tmp_path, experiments):
+    for depths in ("0", "-5,3"):
+        out = CliRunner().invoke(main, ["quiver", str(experiments / "fig6a.yaml"), "--depths",
+                                        depths, "--grid", "2", "--out", str(tmp_path / "q.png")])
+        assert out.exit_code == 2, out.output
+        assert "--depths: z = " in out.output and "plane of landmark 0" in out.output
+        assert not (tmp_path / "q.png").exists()
+
+
 def _uvs(*args: str, **kw) -> subprocess.Popen:
     env = dict(os.environ, MPLBACKEND="Agg")
     return subprocess.Popen([sys.executable, "-m", "uvs", *args], stdout=subprocess.PIPE,

@@ -358,7 +358,7 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
     """Draw the movement field of the full estimated Jacobian (the paper's Figure 6)."""
     from uvs.cli.outputs import check_file
     from uvs.plots.figures import quiver_figure
-    from uvs.runs.quiver import FieldSpec, compute_field, save_data
+    from uvs.runs.quiver import FieldSpec, compute_field, depth_problem, save_data
     from uvs.spec.schema import with_appearance
 
     z = _numbers("--depths", depths, -1e4, 1e4, 10)
@@ -367,6 +367,9 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
     if loaded.robot.model != "free_flyer":
         raise BadInput(f"{spec}: robot.model: quiver places a free-flying camera on the grid "
                        f"(got {loaded.robot.model})")
+    problem = depth_problem(loaded, z)
+    if problem:
+        raise BadInput(f"--depths: {problem}")
     path = Path(out_path) if out_path else Path(loaded.log.dir) / f"{loaded.name}-quiver.png"
     given = [(opt, p) for opt, p in (("--data", data_path), ("--log", log_path)) if p]
     for opt, p in [("--out" if out_path else "log.dir", str(path))] + given:

@@ -83,6 +83,20 @@ class Sample:
     image: np.ndarray | None = None
 
 
+def depth_problem(spec: Spec, depths: Iterable[float]) -> str | None:
+    """Why a panel depth cannot be used, or None: the grid's centre at each depth (the target's
+    x and y) must be on the target's side of every landmark's plane, not in or behind it."""
+    target = spec.cam2world("target")
+    for z in depths:
+        pose = target.copy()
+        pose[2, 3] = z
+        for i, lm in enumerate(spec.landmark_objects()):
+            if lm.side(pose) != lm.side(target):
+                return (f"z = {z:g} is in or behind the plane of landmark {i} (the target at "
+                        f"z = {target[2, 3]:g} is in front of it)")
+    return None
+
+
 def grid_poses(spec: Spec, field: FieldSpec) -> list[tuple[tuple[int, int, int], np.ndarray]]:
     target = spec.cam2world("target")
     centre = np.mean([lm.world_vertices().mean(axis=0) for lm in spec.landmark_objects()],
