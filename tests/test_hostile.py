@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -262,8 +263,50 @@ def test_truncated_field_log_is_said_truncated(tmp_path, experiments):
     (tmp_path / "cut.mcap").write_bytes(data[:int(len(data) * 0.8)])
     out = CliRunner().invoke(main, ["replay", str(tmp_path / "cut.mcap"), "--out",
                                     str(tmp_path / "g")])
+    # the samples are in the last chunk: cut at 80% nothing is left to draw
+    assert out.exit_code == 2, out.output
+    assert "is truncated" in out.output and "no grid pose recovered of 25" in out.output
+
+
+def _field_log(tmp_path, experiments) -> Path:
+    log = tmp_path / "f.mcap"
+    out = CliRunner().invoke(main, ["quiver", str(experiments / "fig6a.yaml"), "--depths",
+                                    "-5,-10,-15", "--grid", "3", "--out", str(tmp_path / "q.png"),
+                                    "--log", str(log), "--jobs", "1"])
     assert out.exit_code == 0, out.output
-    assert "truncated" in out.output and "of 25 grid poses" in out.output
+    return log
+
+
+@pytest.mark.parametrize("share", [0.1, 0.5])
+def test_a_field_log_cut_short_with_no_pose_is_refused(tmp_path, experiments, share):
+    # it printed "0 of 27 grid poses" and then "0.0% command a movement away" for every depth
+    data = _field_log(tmp_path, experiments).read_bytes()
+    (tmp_path / "cut.mcap").write_bytes(data[:int(len(data) * share)])
+    out = CliRunner().invoke(main, ["replay", str(tmp_path / "cut.mcap"), "--out",
+                                    str(tmp_path / "g")])
+    assert out.exit_code == 2, out.output
+    assert "no grid pose recovered of 27" in out.output
+    assert "command a movement" not in out.output
+    assert not (tmp_path / "g" / "quiver.png").exists()
+
+
+def test_a_field_log_missing_a_depth_prints_no_share_for_it(tmp_path, experiments):
+    from uvs.log import FieldLog, read_field
+
+    full = read_field(_field_log(tmp_path, experiments))
+    part = FieldLog(tmp_path / "part.mcap", full.spec_text, full.meta)
+    for s in full.samples:
+        if s["index"][0] != 1:  # the poses at z = -10 never written
+            part.write(tuple(s["index"]), np.array(s["cam2world"]), np.array(s["omega"]),
+                       np.array(s["jacobian"]).reshape(s["rows"], s["cols"]),
+                       np.array(s["movement"]))
+    part.close()
+    out = CliRunner().invoke(main, ["replay", str(tmp_path / "part.mcap"), "--out",
+                                    str(tmp_path / "g")])
+    assert out.exit_code == 0, out.output
+    assert "18 of 27 grid poses: the log is truncated" in out.output
+    assert "z = -10: no grid pose recovered" in out.output
+    assert "z = -5: " in out.output and "% of 9 positions command a movement" in out.output
 
 
 def test_quiver_refuses_a_depth_in_or_behind_the_landmark_plane(tmp_path, experiments):

@@ -132,11 +132,20 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
     except (KeyError, ValueError, TypeError, IndexError) as exc:
         raise BadInput(f"{log}: a uvs field log with damaged records ({type(exc).__name__}: "
                        f"{exc})") from None
-    click.echo(f"field: {meta.get('spec_name')} ({len(samples)} of "
-               f"{len(fs.depths) * fs.grid ** 2} grid poses, {meta.get('projection')}, "
-               f"{meta.get('appearance', 'affine')} appearance)")
-    for z, share in zip(fs.depths, result.away_fraction(), strict=True):
-        click.echo(f"z = {z:g}: {100 * share:.1f}% command a movement away from the target")
+    total = len(fs.depths) * fs.grid ** 2
+    if not samples:
+        raise BadInput(f"{log}: no grid pose recovered of {total} (the log is {field.state}): "
+                       f"nothing to draw")
+    click.echo(f"field: {meta.get('spec_name')} ({len(samples)} of {total} grid poses"
+               f"{'' if len(samples) == total else ': the log is truncated'}, "
+               f"{meta.get('projection')}, {meta.get('appearance', 'affine')} appearance)")
+    counts = np.isfinite(result.movement).all(axis=-1).sum(axis=(1, 2))
+    for z, share, n in zip(fs.depths, result.away_fraction(), counts, strict=True):
+        if n == 0:
+            click.echo(f"z = {z:g}: no grid pose recovered")
+        else:
+            click.echo(f"z = {z:g}: {100 * share:.1f}% of {n} positions command a movement "
+                       f"away from the target")
     target = Path(out_dir) if out_dir else Path(log).with_name(Path(log).stem + "-figures")
     path = quiver_figure(result.positions, result.movement, result.away, fs.depths,
                          result.target, result.ambiguous, target / f"quiver.{fmt}")
