@@ -4,14 +4,34 @@ and what the controller can say about what limits its precision."""
 from __future__ import annotations
 
 from collections import deque
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
+from uvs.records import Actuators
 from uvs.servo.config import ServoConfig
+from uvs.servo.limits import StepLimits
 
-if TYPE_CHECKING:  # the loop applies these rules to itself; only its type is needed here
-    from uvs.servo.loop import ServoLoop
+
+class ServoLoop(Protocol):
+    """What the rules read of the move loop (:class:`uvs.servo.loop.ServoLoop`)."""
+
+    config: ServoConfig
+    actuators: Actuators
+    limits: StepLimits
+    perturbation: np.ndarray
+    axes: tuple[int, ...]
+    rows: np.ndarray
+    jacobian: np.ndarray | None
+    tolerance: float
+    noise_norm: float
+    settling: bool
+    moves: int
+    omega0: float
+    best_norm: float
+    best_move: int
+
+    def norm(self) -> float: ...
 
 
 class Stop(Exception):
