@@ -17,7 +17,7 @@ from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.runs.run import Run, run_spec
 from uvs.spec.schema import Spec
-from uvs.world.camera import depths, project
+from uvs.world.visibility import unseen
 
 METHODS = ("perturbation", "calibration", "broyden", "ibvs")
 MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is declared empty
@@ -84,14 +84,8 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
         angle = np.radians(gen.uniform(-roll, roll))
         c, s = np.cos(angle), np.sin(angle)
         pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-        if not all(np.all(depths(lm.world_vertices(), pose) > 0) for lm in landmarks):
+        if unseen(landmarks, pose, intr, spec.camera.field_of_view == "bounded", sides):
             continue
-        if [lm.side(pose) for lm in landmarks] != sides:
-            continue
-        if spec.camera.field_of_view == "bounded":
-            uv = np.vstack([project(lm.world_vertices(), pose, intr) for lm in landmarks])
-            if np.any(uv < 0) or np.any(uv > [intr.width - 1, intr.height - 1]):
-                continue
         out.append(pose)
     return out
 

@@ -26,7 +26,7 @@ from uvs.layout import FeatureLayout
 from uvs.servo.config import ServoConfig
 from uvs.spec.file import load_yaml, read_text
 from uvs.vision.moments import affine_from_moments, polygon_moments
-from uvs.world.camera import Intrinsics, depths
+from uvs.world.camera import Intrinsics, in_front
 from uvs.world.landmarks import Landmark, preset_vertices
 
 # World lengths (positions, vertices, directions) and angles: bounded so that no product of
@@ -581,7 +581,7 @@ def _check_visibility(spec: Spec, path: str) -> None:
         pose = spec.cam2world(which)
         side = []
         for i, lm in enumerate(spec.landmark_objects()):
-            if np.any(depths(lm.world_vertices(), pose) <= 0):
+            if not in_front(lm.world_vertices(), pose):
                 raise SpecError(path, which, f"landmark {i} is (partly) behind the camera")
             side.append(lm.side(pose))  # landmarks are two-sided planes
             if side[-1] == 0:

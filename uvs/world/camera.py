@@ -84,3 +84,15 @@ def radial_fold(coefficients: tuple[float, ...], r_max: float) -> float | None:
 def depths(points_world: np.ndarray, cam2world: np.ndarray) -> np.ndarray:
     """(N,) depth of each world point along the optical axis."""
     return to_camera(points_world, cam2world)[:, 2]
+
+
+def in_front(points_world: np.ndarray, cam2world: np.ndarray) -> bool:
+    """Every point strictly in front of the camera (positive depth)."""
+    return bool(np.all(depths(points_world, cam2world) > 0))
+
+
+def in_image(uv: np.ndarray, intrinsics: Intrinsics) -> bool:
+    """Every (N, 2) pixel position inside the image: pixel centres are at integers, so the
+    image spans -0.5 .. width - 0.5 and -0.5 .. height - 0.5."""
+    high = np.array([intrinsics.width - 0.5, intrinsics.height - 0.5])
+    return not bool(np.any((uv < -0.5) | (uv > high)))

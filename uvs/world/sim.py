@@ -17,7 +17,7 @@ from uvs.vision.contours import ContourFeatures
 from uvs.vision.extractor import contour_extractor
 from uvs.vision.projective import appearance_of
 from uvs.vision.tracking import TrackedContours
-from uvs.world.camera import Intrinsics, depths, project
+from uvs.world.camera import Intrinsics, in_front, in_image, project
 from uvs.world.landmarks import Landmark
 from uvs.world.render import degrade, render, render_view
 from uvs.world.scene_render import Camera, Look
@@ -110,7 +110,7 @@ class Scene:
         out = []
         for lm in self.landmarks:
             world = lm.world_vertices()
-            if np.any(depths(world, cam2world) <= 0):
+            if not in_front(world, cam2world):
                 return None
             uv = project(world, cam2world, self.intrinsics)
             if noise and self.pixel_noise > 0:
@@ -121,8 +121,7 @@ class Scene:
     def measure(self, cam2world: np.ndarray) -> Measurement:
         """Omega of every landmark, from matched vertices or from contours in the image."""
         if self.contours is not None:
-            if np.any([np.any(depths(lm.world_vertices(), cam2world) <= 0)
-                       for lm in self.landmarks]):
+            if not all(in_front(lm.world_vertices(), cam2world) for lm in self.landmarks):
                 self.last_image = self.frame(render(self.landmarks, cam2world, self.canvas))
                 return Measurement(np.zeros(0), ok=False,
                                    reason="a landmark is behind the camera")
@@ -132,10 +131,10 @@ class Scene:
         pts = self.image_points(cam2world)
         if pts is None:
             return Measurement(np.zeros(0), ok=False, reason="a landmark is behind the camera")
-        w, h = self.intrinsics.width, self.intrinsics.height
-        if self.bounded:
+        w = self.intrinsics.width
+        if self.bounded:  # the camera sees the points as measured, noise and all
             for i, p in enumerate(pts):
-                if np.any((p < -0.5) | (p > np.array([w - 0.5, h - 0.5]))):
+                if not in_image(p, self.intrinsics):
                     return Measurement(np.zeros(0), ok=False,
                                        reason=f"landmark {i} is partly outside the image")
         omega = np.concatenate([appearance_of(t, p, w, self.appearance)
