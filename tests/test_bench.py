@@ -97,3 +97,64 @@ def test_bench_command_writes_results(experiments, tmp_path):
     bad = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--methods",
                                     "newton"])
     assert bad.exit_code == 2 and "unknown method 'newton'" in bad.output
+
+
+def test_noise_streams_are_independent_per_start_and_shared_by_methods(experiments):
+    from uvs.runs.run import NoiseStreams, Run
+
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+
+    def first_noise(stream):
+        run = Run(spec, render=False, pixel_noise=1.0, stream=stream)
+        return run.scene.rng.normal(size=3), run.actuation.rng.normal(size=3)
+
+    assert np.array_equal(first_noise(4)[0], first_noise(4)[0])  # one start: one stream
+    assert not np.array_equal(first_noise(4)[0], first_noise(5)[0])
+    assert not np.array_equal(first_noise(4)[0], first_noise(4)[1])  # pixel apart from drive
+    # uvs run keeps its meaning: the spec's seed itself
+    assert NoiseStreams.of(spec.seed).pixel == spec.seed
+    jobs = make_jobs(spec, ["broyden", "calibration"], [1.0], 2)
+    assert [(j.method, j.start) for j in jobs] == [("broyden", 0), ("broyden", 1),
+                                                    ("calibration", 0), ("calibration", 1)]
+
+
+def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
+    # Every start used to draw the same noise stream (the spec's seed): a bench measured one
+    # realisation of the noise from many places, and its rate hung on the seed. This row gave
+    # 11, 7 and 0 successes of 12 for seeds 0, 3 and 7301 (intervals apart); drawn per start,
+    # 10, 8 and 8.
+    from uvs.bench.intervals import wilson
+
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    spec = spec.model_copy(update={"servo": spec.servo.model_copy(update={"frames": 16})})
+    rates = {}
+    for seed in (0, 3, 7301):
+        seeded = spec.model_copy(update={"seed": seed})
+        trials = [run_job(j) for j in make_jobs(seeded, ["broyden"], [1.0], 12)]
+        ok = sum(t.success for t in trials)
+        rates[seed] = (ok / 12, wilson(ok, 12))
+    for seed, (rate, _interval) in rates.items():
+        for other, (_r, (low, high)) in rates.items():
+            assert low <= rate <= high, (seed, other, rates)
+
+
+def test_intervals_wilson_and_a_seeded_bootstrap(experiments, tmp_path):
+    from uvs.bench.intervals import median_interval, wilson
+
+    assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)  # Newcombe (1998), method 3
+    assert wilson(20, 20) == pytest.approx((0.8389, 1.0), abs=1e-4)
+    assert wilson(15, 20) == pytest.approx((0.5313, 0.8881), abs=1e-4)
+    x = np.random.default_rng(1).exponential(size=200)
+    low, high = median_interval(x)
+    assert low < np.median(x) < high and (low, high) == median_interval(x)
+    assert np.isnan(median_interval([np.nan])[0])
+    out = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--starts", "3",
+                                    "--methods", "broyden", "--noise", "0", "--out",
+                                    str(tmp_path)])
+    assert out.exit_code == 0, out.output
+    assert "100% (44-100)" in out.output  # 3 of 3: Wilson's interval
+    rows = (tmp_path / "summary.csv").read_text().splitlines()
+    head = rows[0].split(",")
+    assert {"success_low", "success_high", "median_moves_low", "median_moves_high"} <= set(head)
+    assert len(rows) == 2 and float(rows[1].split(",")[head.index("success_low")]) == \
+        pytest.approx(0.4385, abs=1e-4)

@@ -1,10 +1,13 @@
-"""Bench results as files: results.csv (one row per run), summary.md, and a terminal table."""
+"""Bench results as files: results.csv (one row per run), summary.csv and summary.md (one row
+per method and noise level, with 95% intervals), and a terminal table."""
 
 from __future__ import annotations
 
 import csv
 from collections import defaultdict
 from pathlib import Path
+
+import numpy as np
 
 from uvs.bench.trials import Trial, summarise
 
@@ -41,7 +44,16 @@ def write_csv(trials: list[Trial], path: Path) -> None:
             writer.writerow({k: v for k, v in t.row().items() if k in columns})
 
 
+def _with_interval(value: str, low: float, high: float, fmt: str) -> str:
+    """``value (low-high)``: a figure with its 95% interval."""
+    if np.isnan(low) or np.isnan(high):
+        return value
+    return f"{value} ({format(low, fmt)}-{format(high, fmt)})"
+
+
 def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> str:
+    """One row per (method, noise): each rate and median with its 95% interval in brackets
+    (Wilson's for the success rate, a seeded bootstrap for the medians)."""
     head = ["method", "noise px", "runs", "success", "median moves", "p90 moves", "median frames",
             "median path ratio", "median pos. err", "median ori. err (deg)", "stalled",
             "diverged", "lost"]
@@ -51,11 +63,17 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> 
     for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (
             kv[1][0].sweep, kv[0][1], kv[0][0])):
         s = summarise(ts)
-        row = [method_label(method, ts), f"{noise:g}",
-               str(s["runs"]), f"{100 * s['success']:.0f}%", f"{s['median_moves']:.0f}",
-               f"{s['p90_moves']:.0f}", f"{s['median_frames']:.0f}",
-               f"{s['median_path_ratio']:.3f}",
-               f"{s['median_position_error']:.3g}", f"{s['median_orientation_error']:.3g}",
+
+        def median(key: str, fmt: str, s=s) -> str:
+            m = f"median_{key}"
+            return _with_interval(format(s[m], fmt), s[f"{m}_low"], s[f"{m}_high"], fmt)
+
+        row = [method_label(method, ts), f"{noise:g}", str(s["runs"]),
+               _with_interval(f"{100 * s['success']:.0f}%", 100 * s["success_low"],
+                              100 * s["success_high"], ".0f"),
+               median("moves", ".0f"), f"{s['p90_moves']:.0f}", f"{s['median_frames']:.0f}",
+               median("path_ratio", ".3f"), median("position_error", ".3g"),
+               median("orientation_error", ".3g"),
                f"{100 * s['stalled']:.0f}%", f"{100 * s['diverged']:.0f}%",
                f"{100 * s['lost']:.0f}%"]
         if moving:
@@ -69,3 +87,18 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> 
               for i, h in enumerate(head)]
     fmt = "  ".join(f"{{:>{w}}}" for w in widths)
     return "\n".join([fmt.format(*head)] + [fmt.format(*r) for r in rows])
+
+
+def write_summary_csv(trials: list[Trial], path: Path) -> None:
+    """One row per (variant, method, noise): every figure of :func:`summarise` with the 95%
+    intervals (``*_low``, ``*_high``)."""
+    rows = []
+    for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (
+            kv[1][0].sweep, kv[0][1], kv[0][0])):
+        rows.append({"method": method_label(method, ts), "noise": noise, **summarise(ts)})
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["method", "noise"])
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: f"{v:.6g}" if isinstance(v, float) else v
+                             for k, v in row.items()})

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from uvs.baselines.ibvs import Gain
+from uvs.bench.intervals import median_interval, wilson
 from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.runs.run import Run, run_spec
@@ -24,16 +25,19 @@ MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is de
 
 
 def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain | None = None,
-                 on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None):
+                 on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None,
+                 stream: int | None = None):
     """CALIBRATED BASELINE on a uvs scene: ``spec`` run with ``servo.method: ibvs`` (see
-    :mod:`uvs.ibvs_servo`) from ``start2world``; ``gain`` overrides ``servo.ibvs``'s. Returns a
-    :class:`~uvs.runs.run.RunResult`; ``on_pose(cam2world, target2world)`` after every step."""
+    :mod:`uvs.baselines.ibvs_servo`) from ``start2world``; ``gain`` overrides ``servo.ibvs``'s.
+    Returns a :class:`~uvs.runs.run.RunResult`; ``on_pose(cam2world, target2world)`` after
+    every step; ``stream``: the bench start whose noise it draws
+    (:class:`~uvs.runs.run.NoiseStreams`)."""
     servo = {"method": "ibvs"}
     if gain is not None:
         servo["ibvs"] = spec.servo.ibvs.model_copy(update={"gain": gain.value,
                                                             "adaptive": gain.adaptive})
     spec = spec.model_copy(update={"servo": spec.servo.model_copy(update=servo)})
-    run = Run(spec, render=False, start2world=start2world, pixel_noise=noise)
+    run = Run(spec, render=False, start2world=start2world, pixel_noise=noise, stream=stream)
     for move in run.moves():
         if on_pose is not None and move.move > 0:
             assert move.cam2world is not None and move.target2world is not None
@@ -152,7 +156,7 @@ def run_job(job: Job) -> Trial:
     if job.moving:
         return _moving(spec, job, start)
     if job.method == "ibvs":
-        result = run_baseline(spec, start, job.noise)
+        result = run_baseline(spec, start, job.noise, stream=job.start)
     elif job.log_dir:
         from pathlib import Path
 
@@ -163,10 +167,10 @@ def run_job(job: Job) -> Trial:
         path = Path(job.log_dir) / (f"{job.method}{tag}-noise{job.noise:g}-start"
                                     f"{job.start:03d}.mcap")
         result = logged_run(with_method(spec, job.method), spec.model_dump_json(), path,
-                            start2world=start, pixel_noise=job.noise)
+                            start2world=start, pixel_noise=job.noise, stream=job.start)
     else:
         result = run_spec(with_method(spec, job.method), start2world=start,
-                          pixel_noise=job.noise)
+                          pixel_noise=job.noise, stream=job.start)
     return Trial(job.method, job.noise, job.start, result.outcome.status,
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error,
@@ -184,10 +188,10 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
     if job.method == "ibvs":
         result = run_baseline(spec.model_copy(update={"servo": spec.servo.model_copy(
             update=servo)}), start, job.noise, on_pose=lambda c, t: errors.append(
-                (position_error(c, t), rotation_angle_deg(c, t))))
+                (position_error(c, t), rotation_angle_deg(c, t))), stream=job.start)
     else:
         run = Run(with_method(spec, job.method, **servo), render=False, start2world=start,
-                  pixel_noise=job.noise)
+                  pixel_noise=job.noise, stream=job.start)
         for move in run.moves():
             assert move.cam2world is not None and move.target2world is not None
             errors.append((position_error(move.cam2world, move.target2world),
@@ -216,10 +220,16 @@ def make_jobs(spec: Spec, methods: list[str], noises: list[float], starts: int,
                 log_dir, sweep) for n in noises for m in methods for i, p in enumerate(poses)]
 
 
-def summarise(trials: list[Trial]) -> dict[str, float]:
+INTERVALS = ("moves", "path_ratio", "position_error", "orientation_error")
+
+
+def summarise(trials: list[Trial], intervals: bool = True) -> dict[str, float]:
+    """The figures of a group of runs; with ``intervals`` also 95% intervals: Wilson's for the
+    success rate (``success_low``, ``success_high``) and a seeded bootstrap for each median of
+    INTERVALS (``median_moves_low`` ...)."""
     ok = [t for t in trials if t.success]
     n = max(len(trials), 1)
-    return {
+    out = {
         "runs": len(trials),
         "success": len(ok) / n,
         "median_moves": float(np.median([t.moves for t in trials])),
@@ -235,3 +245,9 @@ def summarise(trials: list[Trial]) -> dict[str, float]:
         "steady_orientation_error": float(np.median([t.steady_orientation_error
                                                      for t in trials])),
     }
+    if intervals:
+        out["success_low"], out["success_high"] = wilson(len(ok), len(trials))
+        for key in INTERVALS:
+            low, high = median_interval([getattr(t, key) for t in trials])
+            out[f"median_{key}_low"], out[f"median_{key}_high"] = low, high
+    return out

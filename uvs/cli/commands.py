@@ -455,7 +455,8 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
           out_dir: str | None, logs: bool) -> None:
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
     from uvs.bench.executors import run_jobs
-    from uvs.bench.report import table, write_csv
+    from uvs.bench.intervals import RESAMPLES
+    from uvs.bench.report import table, write_csv, write_summary_csv
     from uvs.bench.trials import METHODS, make_jobs
     from uvs.cli.outputs import check_folder
     from uvs.plots.figures import bench_figures
@@ -498,15 +499,20 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     click.echo(table(trials, moving))
     out.mkdir(parents=True, exist_ok=True)
     write_csv(trials, out / "results.csv")
+    write_summary_csv(trials, out / "summary.csv")
     (out / "summary.md").write_text(
         f"# uvs bench: {loaded.name}\n\n{starts} starts; appearance {loaded.appearance} "
         f"({loaded.layout().block} parameters per landmark); success within 1% of the "
         f"start-target distance noise-free (2% with noise) and 1 degree; ibvs is the "
-        f"calibrated baseline (true depths).\n\n{table(trials, moving, markdown=True)}\n",
+        f"calibrated baseline (true depths). In brackets: 95% intervals (Wilson's for the "
+        f"success rate, a seeded bootstrap of {RESAMPLES} resamples for the medians); each "
+        f"start draws its noise from its own stream (spec seed {loaded.seed}, spawned by the "
+        f"start's index), shared by the methods at that start.\n\n"
+        f"{table(trials, moving, markdown=True)}\n",
         encoding="utf-8")
     for path in bench_figures(trials, out):
         click.echo(f"figure: {path}")
-    click.echo(f"results: {out / 'results.csv'}, {out / 'summary.md'}")
+    click.echo(f"results: {out / 'results.csv'}, {out / 'summary.csv'}, {out / 'summary.md'}")
 
 
 @main.command()

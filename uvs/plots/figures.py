@@ -295,6 +295,7 @@ def quiver_figure(positions: np.ndarray, movement: np.ndarray, away: np.ndarray,
 
 def bench_figures(trials, out: Path, fmt: str = "png") -> list[Path]:
     """Success against noise, the distribution of moves, and path ratios, per method."""
+    from uvs.bench.intervals import wilson
     from uvs.bench.report import groups
 
     by = groups(trials)
@@ -303,11 +304,21 @@ def bench_figures(trials, out: Path, fmt: str = "png") -> list[Path]:
     paths = []
     fig, ax = plt.subplots(figsize=FIGSIZE)
     for m in methods:
-        rates = [100 * float(np.mean([float(t.success) for t in by[(m, n)]]))
-                 if (m, n) in by else np.nan for n in noises]
-        ax.plot(noises, rates, "-o", label=m)
+        rates, low, high = [], [], []
+        for n in noises:
+            ts = by.get((m, n), [])
+            ok = sum(t.success for t in ts)
+            lo, hi = wilson(ok, len(ts))
+            rates.append(100 * ok / len(ts) if ts else np.nan)
+            low.append(100 * lo)
+            high.append(100 * hi)
+        r = np.array(rates)
+        below = np.maximum(r - np.array(low), 0.0)  # rounding must not make a bar negative
+        above = np.maximum(np.array(high) - r, 0.0)
+        ax.errorbar(noises, r, yerr=[below, above], fmt="-o",
+                    capsize=3, label=m)
     ax.set_xlabel("pixel noise (px)")
-    ax.set_ylabel("success (%)")
+    ax.set_ylabel("success (%), 95% Wilson interval")
     ax.set_ylim(-5, 105)
     ax.legend()
     ax.set_title("success against noise")

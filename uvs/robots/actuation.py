@@ -6,12 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
+Seed = np.random.Generator | np.random.SeedSequence | int | list[int] | None
+
 
 class Actuation:
     """``execute(command)`` gives the motion the actuators really make."""
 
     def __init__(self, count: int, scale_error=None, noise: float = 0.0, backlash=None,
-                 rng: np.random.Generator | int | list[int] | None = None):
+                 rng: Seed = None):
         self.scale = 1.0 + (np.zeros(count) if scale_error is None
                             else np.asarray(scale_error, float))
         self.noise = float(noise)

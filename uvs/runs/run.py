@@ -70,8 +70,9 @@ class Run:
 
     def __init__(self, spec: Spec, render: bool = True,
                  start2world: np.ndarray | None = None, pixel_noise: float | None = None,
-                 start_joints: np.ndarray | None = None):
+                 start_joints: np.ndarray | None = None, stream: int | None = None):
         self.spec = spec
+        self.streams = NoiseStreams.of(spec.seed, stream)
         self.render = render
         self.target2world = spec.cam2world("target")
         self.target_joints = spec.joints("target")
@@ -80,14 +81,14 @@ class Run:
             joints = spec.joints("start") if start_joints is None else start_joints
             assert joints is not None
             self.robot = ScorbotER7(joints, spec.robot.control, spec.robot.flange2camera())
-            self.actuation = actuation_of(spec, self.robot.actuators.count)
         else:
             self.robot = FreeFlyer(spec.cam2world("start") if start2world is None
                                    else start2world, mount_matrix(spec))
-        self.actuation = actuation_of(spec, self.robot.actuators.count)
+        self.actuation = actuation_of(spec, self.robot.actuators.count, self.streams.actuation)
         self.start2world = self.robot.cam2world.copy()
         self.scene = make_scene(spec, pixel_noise=pixel_noise,
-                                features="points" if spec.servo.method == "ibvs" else None)
+                                features="points" if spec.servo.method == "ibvs" else None,
+                                streams=self.streams)
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
             if spec.servo.fixation_mode == "computed" else None
@@ -164,28 +165,54 @@ def mount_matrix(spec: Spec) -> np.ndarray:
     return euler_to_matrix(spec.robot.mount_rotation)
 
 
-def actuation_of(spec: Spec, count: int) -> Actuation:
+def actuation_of(spec: Spec, count: int,
+                 stream: np.random.SeedSequence | list[int] | None = None) -> Actuation:
     """The robot's execution errors (``robot.actuation``), seeded apart from pixel noise."""
     a = spec.robot.actuation
-    return Actuation(count, a.scale_error, a.noise, a.backlash, rng=[spec.seed, 0xAC7])
+    return Actuation(count, a.scale_error, a.noise, a.backlash,
+                     rng=[spec.seed, 0xAC7] if stream is None else stream)
+
+
+@dataclass(frozen=True)
+class NoiseStreams:
+    """Where a run draws its noise from: the pixel and grey noise (the scene's generator), the
+    actuation errors, and the exposure flicker.
+
+    ``uvs run`` draws them from the spec's seed, as it always has. A bench run draws them from
+    streams of its own, spawned from the spec's seed by the start's index (numpy's
+    ``SeedSequence`` spawn keys), so that different starts see independent noise while the
+    methods compared at one start share it (common random numbers: paired comparisons).
+    """
+
+    pixel: np.random.SeedSequence | int
+    actuation: np.random.SeedSequence | list[int]
+    flicker: np.random.SeedSequence | None  # None: the scene's own seed, as uvs run has it
+
+    @classmethod
+    def of(cls, seed: int, stream: int | None = None) -> NoiseStreams:
+        if stream is None:
+            return cls(seed, [seed, 0xAC7], None)
+        pixel, actuation, flicker = np.random.SeedSequence(seed, spawn_key=(stream,)).spawn(3)
+        return cls(pixel, actuation, flicker)
 
 
 def make_scene(spec: Spec, pixel_noise: float | None = None, projection: str | None = None,
-               features: str | None = None) -> Scene:
+               features: str | None = None, streams: NoiseStreams | None = None) -> Scene:
     """The simulated world of a spec (``pixel_noise``, ``projection``, ``features`` override
-    the spec's)."""
+    the spec's; ``streams``: where its noise comes from, by default the spec's seed)."""
     intr = spec.intrinsics()
     if projection:
         intr = dataclasses.replace(intr, projection=projection)
+    streams = streams or NoiseStreams.of(spec.seed)
     return Scene(spec.landmark_objects(), intr, spec.cam2world("target"),
                  pixel_noise=spec.camera.pixel_noise if pixel_noise is None else pixel_noise,
-                 bounded=spec.camera.field_of_view == "bounded", rng=spec.seed,
+                 bounded=spec.camera.field_of_view == "bounded", rng=streams.pixel,
                  features=features or spec.features, blur=spec.camera.blur,
                  grey_noise=spec.camera.grey_noise, appearance=spec.appearance,
-                 look=look_of(spec), target_frames=spec.camera.target_frames)
+                 look=look_of(spec, streams.flicker), target_frames=spec.camera.target_frames)
 
 
-def look_of(spec: Spec) -> Look | None:
+def look_of(spec: Spec, flicker_seed: np.random.SeedSequence | None = None) -> Look | None:
     """The spec's ``scene`` for the simulator (None: the plain black scene of the paper)."""
     sc = spec.scene
     if not sc.active:
@@ -197,7 +224,7 @@ def look_of(spec: Spec) -> Look | None:
     b = sc.background
     return Look(b.level, b.texture, b.scale, b.image, light,
                 tuple(lm.albedo for lm in spec.landmarks), sc.distractors, sc.exposure.drift,
-                sc.exposure.flicker, spec.seed)
+                sc.exposure.flicker, spec.seed, flicker_seed)
 
 
 def world_motion(spec: Spec, scene: Scene) -> np.ndarray | None:

@@ -41,7 +41,9 @@ class Look:
     distractors: int = 0
     drift: float = 0.0
     flicker: float = 0.0
-    seed: int = 0
+    seed: int = 0  # the scene's own draws: backdrop texture and distractors
+    # the exposure flicker's stream (None: from ``seed``, as ``uvs run`` draws it)
+    flicker_seed: np.random.SeedSequence | None = None
 
 
 class Camera:
@@ -55,7 +57,8 @@ class Camera:
                                       look.scale, look.image, rng) \
             if (look.level or look.contrast or look.image) else None
         self.distractors = make_distractors(landmarks, look.distractors, rng)
-        self.exposure = np.random.default_rng([look.seed, 0xF1C])
+        self.exposure = np.random.default_rng([look.seed, 0xF1C] if look.flicker_seed is None
+                                              else look.flicker_seed)
         self.moves = 0  # robot moves so far: the exposure drifts with them
 
     def tick(self) -> None:

@@ -46,7 +46,8 @@ class Scene:
 
     def __init__(self, landmarks: Sequence[Landmark], intrinsics: Intrinsics,
                  target2world: np.ndarray, pixel_noise: float = 0.0,
-                 bounded: bool = False, rng: np.random.Generator | int | None = None,
+                 bounded: bool = False,
+                 rng: np.random.Generator | np.random.SeedSequence | int | None = None,
                  features: str = "points", blur: float = 0.0, grey_noise: float = 0.0,
                  appearance: str = "affine", look: Look | None = None,
                  target_frames: int = 1):
