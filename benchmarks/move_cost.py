@@ -29,21 +29,24 @@ from uvs.spec.schema import load_spec
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def once(spec, text, method: str, live=None) -> dict[str, float]:
+def once(spec, text, method: str, live=None, annotate: bool = True) -> dict[str, float]:
     spec = with_method(spec, method)
     run = Run(spec, render=False)
     t_render = t_log = 0.0
     moves = 0
     with tempfile.TemporaryDirectory() as tmp:
         log = RunLog(Path(tmp) / "x.mcap", text, {}, method, run.robot.actuators.names,
-                     spec.layout().labels(), live=live)
+                     spec.layout().labels(), live=live, annotate=annotate)
         start = time.perf_counter()
         for move in run.moves():
             t0 = time.perf_counter()
             image = run.scene.last_image if run.scene.contours is not None \
                 else run.scene.render(move.cam2world)
             t1 = time.perf_counter()
-            log.write(move.__class__(**{**move.__dict__, "image": image}))
+            # what uvs run logs: the image, and with annotations the regions' outlines
+            outlines = tuple(run.scene.contours.outlines()) \
+                if annotate and run.scene.contours is not None else ()
+            log.write(move.__class__(**{**move.__dict__, "image": image, "outlines": outlines}))
             t2 = time.perf_counter()
             t_render += t1 - t0
             t_log += t2 - t1
@@ -72,6 +75,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--features", choices=["points", "contours"], default=None)
     ap.add_argument("--peer", default=None, help="a Python with machinevision-toolbox-python")
+    ap.add_argument("--annotations", choices=["on", "off", "compare"], default="on",
+                    help="log /camera/annotations (as uvs run does), not, or both interleaved "
+                         "with the ratio of a logged move's cost")
     ap.add_argument("--live", action="store_true",
                     help="also serve every run live (uvs run --live), no client connected")
     args = ap.parse_args()
@@ -92,18 +98,31 @@ def main() -> None:
           f"(medians of {args.repeats} runs)")
     peer_ms: list[float] = []
     ratios = {}
+    kinds = {"on": [True], "off": [False], "compare": [True, False]}[args.annotations]
     for method in ("calibration", "perturbation", "broyden"):
-        rows = []
+        rows: dict[bool, list[dict[str, float]]] = {k: [] for k in kinds}
         for _ in range(args.repeats):
-            rows.append(once(spec, text, method, live))
-            if args.peer:
-                peer_ms.append(peer_step_ms(args.peer))
-                rows[-1]["ratio"] = 1e3 / rows[-1]["moves_per_s"] / peer_ms[-1]
-        med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
-        print(f"{method:13} {med['moves']:6.0f} {med['render_ms']:9.3f} {med['servo_ms']:17.3f} "
-              f"{med['log_ms']:7.3f} {100 * med['log_share']:8.1f}% {med['moves_per_s']:8.0f} "
-              f"{med['bytes_per_move'] / 1e3:8.2f}")
-        ratios[method] = med.get("ratio")
+            for annotate in kinds:  # interleaved: both see the same drift of the machine
+                rows[annotate].append(once(spec, text, method, live, annotate))
+                if args.peer and annotate == kinds[0]:
+                    peer_ms.append(peer_step_ms(args.peer))
+                    rows[annotate][-1]["ratio"] = \
+                        1e3 / rows[annotate][-1]["moves_per_s"] / peer_ms[-1]
+        meds = {}
+        for annotate in kinds:
+            med = {k: statistics.median(r[k] for r in rows[annotate])
+                   for k in rows[annotate][0]}
+            meds[annotate] = med
+            name = method + ("" if len(kinds) == 1 else " +ann" if annotate else " -ann")
+            print(f"{name:13} {med['moves']:6.0f} {med['render_ms']:9.3f} "
+                  f"{med['servo_ms']:17.3f} {med['log_ms']:7.3f} "
+                  f"{100 * med['log_share']:8.1f}% {med['moves_per_s']:8.0f} "
+                  f"{med['bytes_per_move'] / 1e3:8.2f}")
+        if len(kinds) == 2:
+            print(f"{'':13} an annotated logged move costs "
+                  f"{meds[False]['moves_per_s'] / meds[True]['moves_per_s']:.3f}x an "
+                  f"unannotated one")
+        ratios[method] = meds[kinds[0]].get("ratio")
     if peer_ms:
         print(f"peer: Corke's IBVS.step (RVC3 scene) {statistics.median(peer_ms):.3f} ms "
               f"(median of {len(peer_ms)}, between the runs above); a logged move costs "

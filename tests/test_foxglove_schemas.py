@@ -60,7 +60,14 @@ def test_every_foxglove_message_validates(tmp_path, name):
     logged_run(spec, text, path)
     lines, parsed = _foxglove_messages(path)
     assert parsed > 0 and {x["schema"] for x in lines} >= {
-        "foxglove.PoseInFrame", "foxglove.FrameTransform", "foxglove.Log"}
+        "foxglove.PoseInFrame", "foxglove.FrameTransform", "foxglove.Log",
+        "foxglove.ImageAnnotations"}
+    drawn = [x["data"] for x in lines if x["topic"] == "/camera/annotations"]
+    assert len(drawn) == parsed - 2  # one with every camera image (not the target or scene)
+    assert all(d["points"] for d in drawn)  # the target view's features on every image
+    # and what was measured, with a label per landmark, on every image that was measured
+    # (fig4 loses its landmark at one move, which is undone)
+    assert sum(bool(d["texts"]) for d in drawn) >= len(drawn) - 1, name
     out = subprocess.run([node, str(ROOT / "tools/foxglove_validate.js")],
                          input="\n".join(json.dumps(x) for x in lines), capture_output=True,
                          text=True, timeout=120)
@@ -107,12 +114,18 @@ def test_layout_refers_to_what_a_log_holds(tmp_path):
     used = []
     for panel, config in layout["configById"].items():
         if panel.startswith("Plot!"):
+            # the keys Foxglove's Plot panel reads: its title and each series' time
+            assert "title" not in config and config["foxglovePanelTitle"], panel
+            assert all(p["timestampMethod"] == "receiveTime" for p in config["paths"]), panel
             for p in config["paths"]:
                 topic, field = p["value"].split(".", 1)
                 used.append(topic)
                 assert isinstance(_path_value(first[topic], field), (int, float)), p
         elif panel.startswith("Image!"):
             used.append(config["imageMode"]["imageTopic"])
+            shown = [a for a, s in config["imageMode"]["annotations"].items() if s["visible"]]
+            assert shown == ["/camera/annotations"], config["imageMode"]
+            used += shown
         elif panel.startswith("3D!"):
             used += list(config["topics"])
         elif panel.startswith("RosOut!"):

@@ -3,6 +3,7 @@ features that track their landmarks through them or fail with a reason."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -184,3 +185,42 @@ def test_another_shape_whose_signature_passes_is_refused_by_its_shape():
     meas = tracker.measure(Camera(look, [cousin], np.eye(4), INTR).frame(
         [cousin], np.eye(4), INTR, gain=1.0))
     assert not meas and "does not have its shape" in meas.reason, meas.reason
+
+
+def test_logged_outlines_lie_on_the_true_polygon_over_a_photograph(experiments, tmp_path):
+    # the replay figure re-extracted outlines from the images with a threshold, which saw
+    # the photograph's texture as specks; now it draws the outlines the tracker took, logged
+    # on /camera/annotations
+    import matplotlib.cbook as cbook
+    import yaml
+
+    from uvs.log import read_log
+    from uvs.plots.figures import contour_views
+    from uvs.runs.session import logged_run
+    from uvs.spec.schema import parse_spec
+    from uvs.world.camera import project
+
+    raw = yaml.safe_load((experiments / "fig3a-realistic.yaml").read_text())
+    raw["camera"].update(grey_noise=0, blur=0)
+    raw["scene"]["exposure"]["flicker"] = 0
+    with cbook.get_sample_data("grace_hopper.jpg") as photo:
+        raw["scene"]["background"]["image"] = photo.name
+    raw["servo"]["max_moves"] = 8
+    text = yaml.safe_dump(raw)
+    spec = parse_spec(text, str(tmp_path / "photo.yaml"))
+    log = tmp_path / "photo.mcap"
+    logged_run(spec, text, log)
+    data = read_log(log)
+    intr, landmark = spec.intrinsics(), spec.landmark_objects()[0]
+    accepted = [m for m in data.moves if np.all(np.isfinite(m.omega)) and m.omega.size]
+    assert len(accepted) >= 8 and all(m.outlines for m in accepted)
+    for m in accepted:
+        truth = project(landmark.world_vertices(), m.cam2world, intr).astype(np.float32)
+        for x, y in m.outlines[0]:
+            assert abs(cv2.pointPolygonTest(truth.reshape(-1, 1, 2), (x, y), True)) <= 1.0, \
+                (m.move, x, y)
+    views, title = contour_views(data)
+    assert title == "landmark contours (as tracked)"
+    assert [name for name, _o, _c in views] == ["target", "start", "final"]
+    assert views[1][1][0] is accepted[0].outlines[0] or \
+        np.array_equal(views[1][1][0], accepted[0].outlines[0])

@@ -72,6 +72,11 @@ class Move:
     joints: np.ndarray | None = None
     image: np.ndarray | None = None
     points: tuple[np.ndarray, ...] = ()  # measured image points per landmark (features: points)
+    # (K_i, 2) outline of each landmark's region as the contour extractor took it in the image
+    # of this move, px: for drawing (omega comes from the region's moments, not this polygon)
+    outlines: tuple[np.ndarray, ...] = ()
+    # when fixating: the measured fixation point and its target image position, (2,) px each
+    fixation: tuple[np.ndarray, np.ndarray] | None = None
     target_joints: np.ndarray | None = None
     robot_note: str = ""  # what the robot controller did to the command (clipped, out of reach)
     features_note: str = ""  # what the image features chose (thresholds, with a scene)

@@ -16,7 +16,7 @@ from google.protobuf.message import DecodeError
 
 from uvs.errors import UvsError
 from uvs.log.scan import Scan, scan
-from uvs.log.schemas import SCENE_TOPIC, pose_matrix, scene_polygons
+from uvs.log.schemas import LINE_LOOP, SCENE_TOPIC, TARGET, pose_matrix, scene_polygons
 from uvs.records import Move
 
 
@@ -78,6 +78,8 @@ class LogData:
     links: dict[int, np.ndarray] = field(default_factory=dict)  # move -> (L, 3) link origins
     joint_names: list[str] = field(default_factory=list)
     target_links: np.ndarray | None = None
+    # the target view's region outlines, as /camera/annotations draws them (contour logs)
+    target_outlines: list[np.ndarray] = field(default_factory=list)
 
 
 class NotUvsLog(UvsError):
@@ -148,6 +150,19 @@ def read_log(path: str | Path, keep_images: bool = True,
     return out
 
 
+def _outlines(payload: dict[str, Any]) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The measured and the target region outlines of a ``/camera/annotations`` message, in
+    uvs pixel positions (its closed polygons, told apart by their colours)."""
+    measured: list[np.ndarray] = []
+    target: list[np.ndarray] = []
+    for shape in payload.get("points", []):
+        if shape.get("type") != LINE_LOOP:
+            continue
+        xy = np.array([[p["x"] - 0.5, p["y"] - 0.5] for p in shape["points"]], float)
+        (target if shape.get("outline_color") == TARGET else measured).append(xy)
+    return measured, target
+
+
 class _Moves:
     """Assembles each move's messages into a :class:`Move` as soon as the next move starts
     (a uvs log is written in move order)."""
@@ -182,6 +197,11 @@ class _Moves:
             out.target_points = [np.array(p, float) for p in payload["points"]]
         elif topic == "/log":
             out.logs.append(str(payload["message"]))
+        elif topic == "/camera/annotations":
+            measured, target = _outlines(payload)
+            if target and not out.target_outlines:
+                out.target_outlines = target
+            self._at(message.sequence)["outlines"] = measured
         elif topic in ("/camera/pose", "/camera/target_pose", "/servo/omega",
                        "/servo/jacobian", "/servo/command", "/robot/joints"):
             self._at(message.sequence)[topic] = payload
@@ -243,6 +263,7 @@ class _Moves:
                           if "/camera/target_pose" in rec else None),
             image=rec.get("image"),
             points=tuple(np.array(p, float) for p in om.get("points", [])),
+            outlines=tuple(rec.get("outlines", ())),
             joints=np.array(rec["/robot/joints"]["position"], float) if "/robot/joints" in rec
             else None,
             target_joints=np.array(rec["/robot/joints"]["target"], float)

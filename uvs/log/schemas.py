@@ -31,6 +31,7 @@ QUAT = obj({"x": NUM, "y": NUM, "z": NUM, "w": NUM})
 POSE = obj({"position": VEC3, "orientation": QUAT})
 COLOR = obj({"r": NUM, "g": NUM, "b": NUM, "a": NUM})
 ARR = {"type": "array", "items": NUM}
+POINT2 = obj({"x": NUM, "y": NUM})
 
 SCHEMAS: dict[str, dict[str, Any]] = {
     "foxglove.PoseInFrame": obj({"timestamp": TIME, "frame_id": STR, "pose": POSE}),
@@ -54,6 +55,23 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                                                                     "items": STR},
                         "position": ARR, "target": ARR, "links": {"type": "array", "items": ARR},
                         "target_links": {"type": "array", "items": ARR}, "clipped": STR}),
+    # what the servo sees drawn over the camera image (a subset of Foxglove's published schema)
+    "foxglove.ImageAnnotations": obj({
+        "circles": {"type": "array", "items": obj({"timestamp": TIME, "position": POINT2,
+                                                   "diameter": NUM, "thickness": NUM,
+                                                   "fill_color": COLOR,
+                                                   "outline_color": COLOR})},
+        "points": {"type": "array", "items": obj({"timestamp": TIME, "type": INT,
+                                                  "points": {"type": "array",
+                                                             "items": POINT2},
+                                                  "outline_color": COLOR,
+                                                  "outline_colors": {"type": "array",
+                                                                     "items": COLOR},
+                                                  "fill_color": COLOR, "thickness": NUM})},
+        "texts": {"type": "array", "items": obj({"timestamp": TIME, "position": POINT2,
+                                                 "text": STR, "font_size": NUM,
+                                                 "text_color": COLOR,
+                                                 "background_color": COLOR})}}),
     "uvs.Command": obj({"timestamp": TIME, "move": INT, "kind": STR, "command": ARR,
                          "axes": {"type": "array", "items": STR},
                          "axis": {"type": ["string", "null"]}, "step_limit": ARR,
@@ -64,7 +82,7 @@ TOPICS = {
     "/tf": "foxglove.FrameTransform", "/log": "foxglove.Log",
     "/servo/omega": "uvs.Omega", "/servo/jacobian": "uvs.Jacobian",
     "/servo/command": "uvs.Command", "/camera/target_points": "uvs.ImagePoints",
-    "/robot/joints": "uvs.Joints",
+    "/robot/joints": "uvs.Joints", "/camera/annotations": "foxglove.ImageAnnotations",
 }
 IMAGE_TOPICS = ("/camera/image", "/camera/target_image")
 SCENE_TOPIC = "/landmarks"  # foxglove.SceneUpdate, protobuf: built with the published message
@@ -120,6 +138,61 @@ def raw_image(image: np.ndarray, ns: int) -> bytes:
     pixels = np.ascontiguousarray(image, np.uint8)
     return b"".join((msg.SerializeToString(), b"\x32", _varint(pixels.nbytes),
                      pixels.data.cast("B")))
+
+
+MEASURED = {"r": 0.1, "g": 0.9, "b": 0.2, "a": 1.0}  # what the servo sees now: green
+TARGET = {"r": 1.0, "g": 0.25, "b": 0.2, "a": 1.0}  # where the target view has it: red
+FIXATION = {"r": 1.0, "g": 0.85, "b": 0.1, "a": 1.0}
+CLEAR = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.0}
+LABEL_BACK = {"r": 0.0, "g": 0.0, "b": 0.0, "a": 0.6}
+POINTS, LINE_LOOP, LINE_LIST = 1, 2, 4  # foxglove.PointsAnnotationType
+
+
+def _xy(points: np.ndarray) -> list[dict[str, float]]:
+    """uvs pixel positions (pixel centres at integers) as Foxglove's image coordinates (the
+    top-left corner of the top-left pixel at 0)."""
+    return [{"x": x + 0.5, "y": y + 0.5} for x, y in np.asarray(points, float).tolist()]
+
+
+def image_annotations(ns: int, points: list[np.ndarray], target_points: list[np.ndarray],
+                outlines: list[np.ndarray], target_outlines: list[np.ndarray],
+                fixation: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Any]:
+    """A ``foxglove.ImageAnnotations`` payload of one camera image: the measured image points
+    (green) and the target view's (red) with a line from each to its target, or the outline
+    of each tracked region and of the target view's; the fixation point and its target (when
+    fixating); a label per landmark."""
+    ts = stamp(ns)
+    shapes: list[dict[str, Any]] = []
+    texts: list[dict[str, Any]] = []
+    circles: list[dict[str, Any]] = []
+
+    def shape(kind: int, pts: np.ndarray, colour: dict[str, float], width: float) -> None:
+        shapes.append({"timestamp": ts, "type": kind, "points": _xy(pts),
+                       "outline_color": colour, "outline_colors": [], "fill_color": CLEAR,
+                       "thickness": width})
+
+    for t in target_outlines:
+        shape(LINE_LOOP, t, TARGET, 1.0)
+    for i, o in enumerate(outlines):
+        shape(LINE_LOOP, o, MEASURED, 1.5)
+        texts.append(_label(ts, i, o))
+    for i, (p, t) in enumerate(zip(points, target_points, strict=False)):
+        shape(POINTS, t, TARGET, 5.0)
+        shape(POINTS, p, MEASURED, 5.0)
+        shape(LINE_LIST, np.stack([p, t], axis=1).reshape(-1, 2), MEASURED, 1.0)
+        texts.append(_label(ts, i, p))
+    if fixation is not None:
+        for where, colour in zip(fixation, (FIXATION, TARGET), strict=True):
+            x, y = (float(v) + 0.5 for v in where)
+            circles.append({"timestamp": ts, "position": {"x": x, "y": y}, "diameter": 9.0,
+                            "thickness": 2.0, "fill_color": CLEAR, "outline_color": colour})
+    return {"circles": circles, "points": shapes, "texts": texts}
+
+
+def _label(ts: dict[str, int], i: int, pts: np.ndarray) -> dict[str, Any]:
+    x, y = np.asarray(pts, float).mean(axis=0) + 0.5
+    return {"timestamp": ts, "position": {"x": float(x), "y": float(y)}, "text": f"L{i}",
+            "font_size": 12.0, "text_color": MEASURED, "background_color": LABEL_BACK}
 
 
 def scene_update(polygons: list[np.ndarray], ns: int = 0) -> bytes:

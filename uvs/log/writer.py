@@ -27,6 +27,7 @@ from uvs.log.schemas import (
     TOPICS,
     encode_json,
     floats,
+    image_annotations,
     obj,
     pose_payload,
     raw_image,
@@ -64,8 +65,10 @@ class RunLog:
 
     def __init__(self, path: str | Path, spec_text: str, run_meta: dict[str, str],
                  method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
-                 joint_names: tuple[str, ...] = (), links=None, live=None):
+                 joint_names: tuple[str, ...] = (), links=None, live=None,
+                 annotate: bool = True):
         self.path = Path(path)
+        self.annotate = annotate  # /camera/annotations with every camera image
         self.live = live  # a uvs.log.live.LiveServer: every message goes there too, same bytes
         self._stream, self._writer, image_schema = _open(self.path, run_meta, 8 * 1024 * 1024)
         self.method, self.names, self.labels = method, actuator_names, omega_labels
@@ -99,6 +102,8 @@ class RunLog:
         self._flushing: Future | None = None
         self._pending: list[tuple[int, int, bytes, int]] = []
         self._target_key: bytes = b""
+        self._target_points: list[np.ndarray] = []
+        self._target_outlines: list[np.ndarray] = []
         self._target_pose: dict[str, Any] = {}
         self.closed = False
 
@@ -147,9 +152,13 @@ class RunLog:
         self._stream.flush()
 
     def write_scene(self, landmarks: list[np.ndarray], target_image: np.ndarray | None,
-                    target_points: list[np.ndarray] | None = None) -> None:
-        """The landmarks (world polygons), target image and target image points, at time 0."""
+                    target_points: list[np.ndarray] | None = None,
+                    target_outlines: list[np.ndarray] | None = None) -> None:
+        """The landmarks (world polygons), target image and target image points, at time 0;
+        the target view's points or region outlines are drawn over every camera image."""
         self._add(SCENE_TOPIC, 0, 0, scene_update(landmarks))
+        self._target_points = list(target_points or [])
+        self._target_outlines = list(target_outlines or [])
         if target_image is not None:
             self._image("/camera/target_image", 0, 0, target_image)
         if target_points:
@@ -162,6 +171,10 @@ class RunLog:
         ts = stamp(ns)
         if move.image is not None:
             self._image("/camera/image", seq, ns, move.image)
+            if self.annotate:
+                self._json("/camera/annotations", seq, ns, image_annotations(
+                    ns, list(move.points), self._target_points, list(move.outlines),
+                    self._target_outlines, move.fixation))
         if move.cam2world is not None:
             p = pose_payload(move.cam2world)
             self._json("/camera/pose", seq, ns, {"timestamp": ts, "frame_id": "world",

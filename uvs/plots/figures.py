@@ -173,28 +173,42 @@ def _contours(image: np.ndarray) -> list[np.ndarray]:
     return [c[:, 0, :] for c in found if len(c) >= 3]
 
 
+def contour_views(data: LogData) -> tuple[list[tuple[str, list[np.ndarray], str]], str]:
+    """What the contours figure draws, (name, outlines, colour) per view, and its title: the
+    outlines the contour extractor took, as the log recorded them (``/camera/annotations``),
+    at the target, the first and the last move that has them; for a log without recorded
+    outlines, re-extracted from its images by a threshold (right for plain scenes only)."""
+    drawn = [m for m in data.moves if m.outlines]
+    if data.target_outlines and drawn:
+        return [("target", data.target_outlines, "k"),
+                ("start", list(drawn[0].outlines), "tab:green"),
+                ("final", list(drawn[-1].outlines), "tab:red")], "landmark contours (as tracked)"
+    views = [(name, _contours(image), colour) for name, image, colour in (
+        ("target", data.target_image, "k"), ("start", data.start_image, "tab:green"),
+        ("final", data.final_image, "tab:red")) if image is not None]
+    return views, ("landmark contours (from the recorded images)"
+                   if data.counts.get("/camera/annotations") else
+                   "landmark contours (re-extracted: a log written before outlines were "
+                   "recorded)")
+
+
 def contours(data: LogData, out: Path, fmt: str = "png") -> Path:
-    """Landmark contours at target, start and final pose, from the recorded images (Fig. 4d)."""
+    """Landmark contours at target, start and final pose (Fig. 4d), see :func:`contour_views`."""
     fig, ax = plt.subplots(figsize=FIGSIZE)
-    views = [("target", data.target_image, "k")]
-    if data.start_image is not None:
-        views += [("start", data.start_image, "tab:green"),
-                  ("final", data.final_image, "tab:red")]
-    shape = None
-    for name, image, colour in views:
-        if image is None:
-            continue
-        shape = image.shape
-        for i, c in enumerate(_contours(image)):
+    views, title = contour_views(data)
+    for name, outlines, colour in views:
+        for i, c in enumerate(outlines):
             loop = np.vstack([c, c[:1]])
             ax.plot(loop[:, 0], loop[:, 1], color=colour, lw=1.2, label=name if i == 0 else None)
+    shape = next((im.shape for im in (data.target_image, data.start_image)
+                  if im is not None), None)
     if shape is not None:
         ax.set_xlim(0, shape[1])
         ax.set_ylim(shape[0], 0)
     ax.set_aspect("equal")
     if ax.get_legend_handles_labels()[0]:  # nothing found above the threshold: no legend
         ax.legend()
-    ax.set_title("landmark contours")
+    ax.set_title(title)
     return _save(fig, out, "contours", fmt, _note(data))
 
 

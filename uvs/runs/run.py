@@ -142,11 +142,17 @@ class Run:
                 else self.scene.render(self.robot.cam2world)
         joints = self.robot.joints
         clip = getattr(self.robot, "last_clip", None)
+        last = self.controller.last
+        # the regions the extractor took in this move's image, drawn only for the log
+        outlines = tuple(self.scene.contours.outlines()) if self.render and \
+            self.spec.log.annotations and self.scene.contours is not None else ()
         return dataclasses.replace(move, cam2world=self.robot.cam2world.copy(),
                                    target2world=self.target2world,
                                    joints=None if joints is None else joints.copy(),
                                    target_joints=self.target_joints, image=image,
-                                   points=self.controller.last.points,
+                                   points=last.points, outlines=outlines,
+                                   fixation=(last.fixation_point, last.fixation_target)
+                                   if self.spec.servo.fixation and last else None,
                                    robot_note=clip.reason if clip is not None and clip.clipped
                                    and move.move > 0 else "",
                                    features_note=getattr(self.scene.contours, "note", ""))

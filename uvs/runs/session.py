@@ -99,14 +99,15 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             frames = link_frames(joints)
             return np.array([f[:3, 3] for f in frames] + [(frames[-1] @ mount)[:3, 3]])
     log = RunLog(path, spec_text, meta, spec.servo.method, run.robot.actuators.names,
-                 spec.layout().labels(), joint_names, links, live)
+                 spec.layout().labels(), joint_names, links, live, spec.log.annotations)
     result: RunResult | None = None
     try:
         scene = run.scene
         target_image = scene.frame(scene.target_image) if scene.contours is not None \
             else scene.render(run.target2world)
         log.write_scene([lm.world_vertices() for lm in scene.landmarks], target_image,
-                        scene.target_points if scene.contours is None else None)
+                        scene.target_points if scene.contours is None else None,
+                        None if scene.contours is None else scene.contours.target_outlines)
         moves = run.moves()
         computing = interrupts.computing if interrupts is not None else nullcontext
         while True:

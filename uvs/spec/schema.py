@@ -300,6 +300,8 @@ class SceneSpec(Strict):
 
 class LogSpec(Strict):
     dir: Annotated[str, Field(min_length=1, max_length=1024, pattern=r"^[^\x00]*$")] = "logs"
+    # /camera/annotations: the measured and target features drawn over every camera image
+    annotations: bool = True
 
 
 Speed = Annotated[float, Field(ge=-10, le=10)]

@@ -25,6 +25,7 @@ from uvs.vision.moments import (
     image_moments,
     whitening,
 )
+from uvs.vision.outline import iso_outline
 from uvs.vision.projective import Homography, normalise, projective_invariants
 
 THRESHOLD = 128
@@ -40,6 +41,7 @@ class Region:
     near: np.ndarray | None = None  # the component and its MARGIN border, as a 0/1 mask
     contrast: float = 0.0  # |foreground - background| grey, where the tracker measured it
     grey: float = float("nan")  # the foreground's median grey, where the tracker measured it
+    component: np.ndarray | None = None  # the thresholded component itself (0/1, at ``box``)
 
     @cached_property
     def whitened(self) -> np.ndarray:
@@ -85,7 +87,8 @@ def extract_regions(image: np.ndarray, count: int,
         m = image_moments(weights, origin=(float(x0), float(y0)))
         touches = (x + cx <= frame[0] or y + cy <= frame[1] or x + cx + cw >= frame[2]
                    or y + cy + ch >= frame[3])
-        out.append(Region(m, bool(touches), (int(x0), int(y0), int(x1), int(y1)), near))
+        out.append(Region(m, bool(touches), (int(x0), int(y0), int(x1), int(y1)), near,
+                          component=local))
     return out
 
 
@@ -127,8 +130,11 @@ class ContourFeatures:
             if appearance == "projective" else []
         self.previous: list[Region] | None = None
         self.offset = np.array(inset[:2], float) if inset else np.zeros(2)
+        self._target_image = target_image
+        self._image: np.ndarray | None = None
 
     def measure(self, image: np.ndarray) -> Measurement:
+        self._image = None  # no outlines to draw unless this image is measured
         regions = extract_regions(image, self.count, self.inset)
         if len(regions) < self.count:
             return Measurement(np.zeros(0), ok=False,
@@ -163,4 +169,22 @@ class ContourFeatures:
         self.previous = current
         point = fixation_point([c.moments.centroid for c in current]) - self.offset
         target = fixation_point([t.moments.centroid for t in self.target]) - self.offset
+        self._image = image
         return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)
+
+    def outlines(self) -> list[np.ndarray]:
+        """(K_i, 2) outline of each landmark's region in the last image measured (none after a
+        failed one), in the camera's frame (px): for drawing."""
+        if self.previous is None or self._image is None:
+            return []
+        return [self._drawn(self._image, r) for r in self.previous]
+
+    @property
+    def target_outlines(self) -> list[np.ndarray]:
+        """(K_i, 2) outline of each landmark in the target view, in the camera's frame (px)."""
+        return [self._drawn(self._target_image, r) for r in self.target]
+
+    def _drawn(self, image: np.ndarray, region: Region) -> np.ndarray:
+        assert region.component is not None
+        return iso_outline(image, region.component, region.box[:2], THRESHOLD - 0.5,
+                           True) - self.offset

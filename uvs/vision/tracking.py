@@ -31,6 +31,7 @@ from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
 from uvs.vision.contours import Region
 from uvs.vision.moments import AffineEstimate, affine_from_moments, image_moments
+from uvs.vision.outline import iso_outline
 
 MIN_AREA = 20  # px
 CONTRAST_WEIGHT = 5.0  # score per unit of |log| contrast change on a whole-image search
@@ -163,6 +164,15 @@ def _outline(region: Region) -> np.ndarray:
     return biggest + [region.box[0] + EDGE, region.box[1] + EDGE]
 
 
+def _drawn(image: np.ndarray, region: Region, bright: bool) -> np.ndarray:
+    """A region's outline for drawing: where ``image`` crosses the grey midway between the
+    region's own and its surround's (its ``grey`` and ``contrast``)."""
+    assert region.near is not None
+    level = region.grey - (0.5 if bright else -0.5) * region.contrast
+    return iso_outline(image, region.near, (region.box[0] + EDGE, region.box[1] + EDGE), level,
+                       bright)
+
+
 def shape_mismatch(outline: np.ndarray, target: Region, region: Region,
                    matrix: np.ndarray, translation: np.ndarray) -> float:
     """The share of the target's shape that ``region`` does not match: the target's
@@ -260,6 +270,8 @@ class TrackedContours:
                                      max(abs(inside - outside), 1.0), inside=inside,
                                      outside=outside, outline=_outline(best)))
         self.target_median = max(float(np.median(target_image)), 1.0)
+        self._target_image = target_image
+        self._image: np.ndarray | None = None
 
     @staticmethod
     def _grow(box, shape, fraction: float, least: int) -> tuple[int, int, int, int]:
@@ -271,6 +283,7 @@ class TrackedContours:
     def measure(self, image: np.ndarray) -> Measurement:
         """Omega of every landmark in ``image``, or a failure saying which landmark was lost
         and why (the next frame then searches the whole image)."""
+        self._image = None  # no outlines to draw unless this image is measured
         current: list[Region] = []
         omega: list[np.ndarray] = []
         notes: list[str] = []
@@ -290,7 +303,23 @@ class TrackedContours:
         self.note = ", ".join(notes)
         point = fixation_point([c.moments.centroid for c in current]) - self.offset
         target = fixation_point([t.target.moments.centroid for t in self.tracks]) - self.offset
+        self._image = image
         return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)
+
+    def outlines(self) -> list[np.ndarray]:
+        """(K_i, 2) outline of each landmark's region in the last image measured (none after a
+        failed one), in the camera's frame (px): the iso-line midway between the region's grey
+        and its surround's, for drawing."""
+        if self._image is None or any(t.previous is None for t in self.tracks):
+            return []
+        return [_drawn(self._image, t.previous, t.bright) - self.offset  # type: ignore[arg-type]
+                for t in self.tracks]
+
+    @property
+    def target_outlines(self) -> list[np.ndarray]:
+        """(K_i, 2) outline of each landmark's region in the target view, in the camera's
+        frame (px)."""
+        return [_drawn(self._target_image, t.target, t.bright) - self.offset for t in self.tracks]
 
     def _find(self, i: int, track: Track, image: np.ndarray, gain: float,
               notes: list[str]) -> tuple[Region, AffineEstimate]:
