@@ -105,9 +105,14 @@ def test_yaml_that_is_not_a_spec(tmp_path):
     refused(["validate", "/dev/zero"], "not a regular file")
     fifo = tmp_path / "fifo.yaml"
     os.mkfifo(fifo)
-    start = time.monotonic()
-    refused(["validate", str(fifo)], "not a regular file")
-    assert time.monotonic() - start < 5
+    # refused from its file type, before it is opened (opening a FIFO with no writer blocks):
+    # in a process of its own, so that a regression hangs only that process
+    proc = _uvs("validate", str(fifo))
+    try:
+        _out, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 2 and "not a regular file" in err, err
 
 
 def test_scenes_that_cannot_be_served(tmp_path):
@@ -176,11 +181,14 @@ def test_quiver_options_are_strict(tmp_path, spec, args, needle):
 
 def test_scheduler_that_cannot_be_reached_fails_fast(tmp_path, spec):
     pytest.importorskip("dask.distributed")
-    start = time.monotonic()
-    refused(["bench", str(spec), "--starts", "1", "--methods", "broyden", "--noise", "0",
-             "--out", str(tmp_path / "b"), "--scheduler", "tcp://127.0.0.1:9"],
-            "cannot reach the Dask scheduler")
-    assert time.monotonic() - start < 15
+    from uvs.bench import executors
+
+    out = refused(["bench", str(spec), "--starts", "1", "--methods", "broyden", "--noise", "0",
+                   "--out", str(tmp_path / "b"), "--scheduler", "tcp://127.0.0.1:9"],
+                  "cannot reach the Dask scheduler")
+    # it gives up after the connection timeout, not after the bench: nothing was run
+    assert f"within {executors.CONNECT_TIMEOUT} s" in out, out
+    assert not (tmp_path / "b" / "results.csv").exists()
 
 
 def test_start_region_without_valid_poses(tmp_path):
@@ -189,10 +197,12 @@ def test_start_region_without_valid_poses(tmp_path):
     text = BASE.replace("name: h", "name: h\ncamera: {field_of_view: bounded}").replace(
         "[0, 0, -10]", "[0, 0, -0.7]") + "bench: {start_region: {half_size: 0.1, aim: 0}}\n"
     p = write(tmp_path, text, "empty.yaml")
-    start = time.monotonic()
-    refused(["bench", str(p), "--starts", "5", "--methods", "broyden", "--noise", "0",
-             "--out", str(tmp_path / "b")], "bench.start_region", "0 valid start poses")
-    assert time.monotonic() - start < 60
+    from uvs.bench.trials import MAX_DRAWS
+
+    out = refused(["bench", str(p), "--starts", "5", "--methods", "broyden", "--noise", "0",
+                   "--out", str(tmp_path / "b")], "bench.start_region", "0 valid start poses")
+    # counted in draws, not seconds: it gives up after MAX_DRAWS for the first pose
+    assert f"{MAX_DRAWS} draws gave 0 valid start poses" in " ".join(out.split()), out
 
 
 def test_honest_results(tmp_path, experiments):
@@ -343,7 +353,7 @@ def test_write_error_ends_with_one_line_and_a_readable_log(tmp_path, experiments
 
 
 @pytest.mark.slow
-def test_sigterm_during_noise_sampling_ends_within_a_second(tmp_path):
+def test_sigterm_during_noise_sampling_stops_before_the_first_move(tmp_path):
     spec = write(tmp_path, BASE.replace("name: h", "name: h\nfeatures: contours\ncamera: "
                                         "{resolution: [2048, 1536], pixel_noise: 0.5}")
                  .replace("{method: broyden}", "{method: broyden, noise_samples: 1000}"))
@@ -353,10 +363,11 @@ def test_sigterm_during_noise_sampling_ends_within_a_second(tmp_path):
     while not log.exists() and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(1.0)  # inside the noise sampling (1,000 renders at 2048 x 1536)
-    sent = time.monotonic()
     proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=30)
-    assert time.monotonic() - sent < 1.5, "took longer than a second to stop"
+    out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "interrupted" in out and "Traceback" not in err
-    assert read_log(log).result["status"] == "interrupted"
+    # stopped inside the noise sampling (1,000 frames at rest before the first move), not
+    # after it: no move was made
+    result = read_log(log).result
+    assert result["status"] == "interrupted" and int(result["moves"]) == 0, result

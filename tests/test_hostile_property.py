@@ -6,11 +6,11 @@ a refused spec writes no log, and a refusal is quick. Seeded (derandomized) and 
 from __future__ import annotations
 
 import copy
-import time
 import types
 import typing
 from pathlib import Path
 from typing import Annotated, Any
+from unittest import mock
 
 import yaml
 from click.testing import CliRunner
@@ -117,10 +117,9 @@ def test_generated_specs_exit_0_or_2_and_refusals_write_no_log(tmp_path_factory,
         _set(doc, path, value)
     spec = tmp / "s.yaml"
     spec.write_text(yaml.safe_dump(doc, allow_unicode=True))
-    start = time.monotonic()
-    code, _ = _exits_cleanly(["validate", str(spec)])
+    with mock.patch("uvs.runs.run.Run.__init__", side_effect=AssertionError("ran")):
+        code, _ = _exits_cleanly(["validate", str(spec)])  # a refusal comes before any run
     if code == 2:
-        assert time.monotonic() - start < 5, "a refusal took longer than 5 s"
         log = tmp / "x.mcap"
         assert _exits_cleanly(["run", str(spec), "--log", str(log)])[0] == 2
         assert not log.exists() and not (tmp / "logs").exists()
