@@ -30,7 +30,7 @@ node-mcap: $(NODE_STAMP)
 
 test: $(STAMP)
 	-@$(MAKE) --no-print-directory node-mcap
-	MPLBACKEND=Agg $(BIN)/python -m pytest
+	MPLBACKEND=Agg $(BIN)/python -m pytest -n auto
 
 lint: $(STAMP)
 	$(BIN)/ruff check uvs tests benchmarks
