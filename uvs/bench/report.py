@@ -51,18 +51,28 @@ def _with_interval(value: str, low: float, high: float, fmt: str) -> str:
     return f"{value} ({format(low, fmt)}-{format(high, fmt)})"
 
 
-def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> str:
+Summary = tuple[str, float, list[Trial], dict[str, float]]  # label, noise, runs, figures
+
+
+def summaries(trials: list[Trial]) -> list[Summary]:
+    """Each (method, noise) group in table order with its :func:`summarise` figures: computed
+    once (the bootstrap intervals) for the terminal table, summary.md and summary.csv."""
+    return [(method, noise, ts, summarise(ts)) for (method, noise), ts in sorted(
+        groups(trials).items(), key=lambda kv: (kv[1][0].sweep, kv[0][1], kv[0][0]))]
+
+
+def table(trials: list[Trial], moving: bool = False, markdown: bool = False,
+          summary: list[Summary] | None = None) -> str:
     """One row per (method, noise): each rate and median with its 95% interval in brackets
-    (Wilson's for the success rate, a seeded bootstrap for the medians)."""
+    (Wilson's for the success rate, a seeded bootstrap for the medians); ``summary`` is
+    :func:`summaries` of ``trials`` where the caller has it."""
     head = ["method", "noise px", "runs", "success", "median moves", "p90 moves", "median frames",
             "median path ratio", "median pos. err", "median ori. err (deg)", "stalled",
             "diverged", "lost"]
     if moving:
         head += ["steady pos. err", "steady ori. err (deg)"]
     rows = []
-    for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (
-            kv[1][0].sweep, kv[0][1], kv[0][0])):
-        s = summarise(ts)
+    for method, noise, ts, s in summaries(trials) if summary is None else summary:
 
         def median(key: str, fmt: str, s=s) -> str:
             m = f"median_{key}"
@@ -89,13 +99,12 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False) -> 
     return "\n".join([fmt.format(*head)] + [fmt.format(*r) for r in rows])
 
 
-def write_summary_csv(trials: list[Trial], path: Path) -> None:
+def write_summary_csv(trials: list[Trial], path: Path,
+                      summary: list[Summary] | None = None) -> None:
     """One row per (variant, method, noise): every figure of :func:`summarise` with the 95%
     intervals (``*_low``, ``*_high``)."""
-    rows = []
-    for (method, noise), ts in sorted(groups(trials).items(), key=lambda kv: (
-            kv[1][0].sweep, kv[0][1], kv[0][0])):
-        rows.append({"method": method_label(method, ts), "noise": noise, **summarise(ts)})
+    rows = [{"method": method_label(method, ts), "noise": noise, **s}
+            for method, noise, ts, s in (summaries(trials) if summary is None else summary)]
     with open(path, "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["method", "noise"])
         writer.writeheader()

@@ -456,7 +456,7 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
     from uvs.bench.executors import run_jobs
     from uvs.bench.intervals import RESAMPLES
-    from uvs.bench.report import table, write_csv, write_summary_csv
+    from uvs.bench.report import summaries, table, write_csv, write_summary_csv
     from uvs.bench.trials import METHODS, make_jobs
     from uvs.cli.outputs import check_folder
     from uvs.plots.figures import bench_figures
@@ -496,10 +496,11 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     with click.progressbar(length=len(work), label="bench", file=sys.stderr,
                            hidden=not sys.stderr.isatty()) as bar:
         trials = run_jobs(work, jobs=jobs, scheduler=scheduler, progress=bar.update)
-    click.echo(table(trials, moving))
+    summary = summaries(trials)  # the intervals' bootstrap, once for all three reports
+    click.echo(table(trials, moving, summary=summary))
     out.mkdir(parents=True, exist_ok=True)
     write_csv(trials, out / "results.csv")
-    write_summary_csv(trials, out / "summary.csv")
+    write_summary_csv(trials, out / "summary.csv", summary)
     (out / "summary.md").write_text(
         f"# uvs bench: {loaded.name}\n\n{starts} starts; appearance {loaded.appearance} "
         f"({loaded.layout().block} parameters per landmark); success within 1% of the "
@@ -508,7 +509,7 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
         f"success rate, a seeded bootstrap of {RESAMPLES} resamples for the medians); each "
         f"start draws its noise from its own stream (spec seed {loaded.seed}, spawned by the "
         f"start's index), shared by the methods at that start.\n\n"
-        f"{table(trials, moving, markdown=True)}\n",
+        f"{table(trials, moving, markdown=True, summary=summary)}\n",
         encoding="utf-8")
     for path in bench_figures(trials, out):
         click.echo(f"figure: {path}")
