@@ -6,12 +6,12 @@ from click.testing import CliRunner
 
 from uvs.cli.commands import main
 from uvs.robots.scorbot import (
+    CHAIN,
     JOINT_LIMITS,
-    ScorbotER7,
     forward,
     inverse,
+    scorbot,
     tool_coordinates,
-    tool_jacobian,
 )
 from uvs.runs.run import Run, run_spec
 from uvs.servo import Controller
@@ -32,7 +32,7 @@ def test_tool_jacobian_against_finite_differences():
     rng = np.random.default_rng(0)
     for _ in range(10):
         q = rng.uniform(JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
-        jac = tool_jacobian(q)
+        jac = CHAIN.jacobian(q)
         h = 1e-6  # degrees
         num = np.zeros((6, 5))
         for i in range(5):
@@ -62,13 +62,13 @@ def test_inverse_kinematics_round_trip():
 
 
 def test_unreachable_and_limited_commands_are_clipped_and_reported():
-    arm = ScorbotER7([0, -72, 101, 36, 0], control="cartesian")
-    before = arm.coordinates()
+    arm = scorbot([0, -72, 101, 36, 0], control="cartesian")
+    before = tool_coordinates(forward(arm.joints))
     clip = arm.actuate(np.array([2000.0, 0, 0, 0, 0]))  # far out of reach
     assert clip.clipped and "out of reach" in clip.reason
-    after = arm.coordinates()
+    after = tool_coordinates(forward(arm.joints))
     assert after[0] > before[0] and inverse(after) is not None  # it went as far as it could
-    arm = ScorbotER7([150, -72, 101, 36, 0], control="joint")
+    arm = scorbot([150, -72, 101, 36, 0], control="joint")
     clip = arm.actuate(np.array([20.0, 0, 0, 0, 0]))
     assert clip.clipped and "base limited to 155.0" in clip.reason
     assert arm.joints[0] == 155.0

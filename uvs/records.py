@@ -36,13 +36,16 @@ class Actuators:
     limit of the spec applies); ``optical_axis`` the actuator that moves mainly along the optical
     axis, if the robot has one; ``fixation_axes`` the two actuators that move the image mainly
     along x and y, used for fixation, or more candidates of which the controller picks the pair
-    whose measured image motion is best conditioned.
+    whose measured image motion is best conditioned; ``limits`` the joint limits of an arm
+    under joint control (a real arm's controller knows them, and reads its joints).
     """
 
     names: tuple[str, ...]
     kinds: tuple[str, ...]
     optical_axis: int | None = None
     fixation_axes: tuple[int, ...] | None = None  # two, or candidates to choose a pair from
+    # an arm under joint control: each joint's (low, high) limit, which its controller knows
+    limits: tuple[tuple[float, float], ...] | None = None
 
     @property
     def count(self) -> int:

@@ -1,19 +1,16 @@
-"""The 5-DOF Scorbot ER-VII with a camera in the hand: kinematics for the simulator only.
-
-Nothing here reaches the controller but the :class:`~uvs.records.Actuators` description. The
-simulated robot controller (the paper's "dedicated robot controller") accepts joint moves or,
-under Cartesian control, tool moves in the base frame that it turns into joint moves with its
-own inverse kinematics; commands beyond a joint limit or out of reach are clipped and reported.
+"""The 5-DOF Scorbot ER-VII with a camera in the hand: its DH table on the one kinematic chain
+(:mod:`uvs.robots.chain`), and its controller's Cartesian frame (x, y, z, pitch, roll) with
+closed-form inverse kinematics. For the simulator only: the controller sees the
+:class:`~uvs.records.Actuators` description and the joint readings.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from uvs.geometry import euler_to_matrix, transform
-from uvs.records import Actuators
+from uvs.robots.arm import Arm
+from uvs.robots.chain import DHLink, from_dh
 
 # Classic Denavit-Hartenberg table, mm and degrees: (d, a, alpha, theta offset) per joint.
 # From CAD-derived models of the ER-VII (other sources give a 350 mm forearm for a = 250 mm
@@ -35,26 +32,14 @@ JOINT_LIMITS = np.array([[-155.0, 155.0], [-130.0, 35.0], [-130.0, 130.0], [-130
 CARTESIAN_NAMES = ("x", "y", "z", "pitch", "roll")
 
 
-def dh_transform(d: float, a: float, alpha_deg: float, theta_deg: float) -> np.ndarray:
-    th, al = np.radians(theta_deg), np.radians(alpha_deg)
-    ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
-    return np.array([[ct, -st * ca, st * sa, a * ct],
-                     [st, ct * ca, -ct * sa, a * st],
-                     [0.0, sa, ca, d],
-                     [0.0, 0.0, 0.0, 1.0]])
-
-
-def link_frames(joints_deg: np.ndarray, dh=DH_ER7) -> list[np.ndarray]:
-    """``frame_i2base`` for i = 0 (base) .. 5 (tool flange)."""
-    frames = [np.eye(4)]
-    for (d, a, alpha, offset), q in zip(dh, joints_deg, strict=True):
-        frames.append(frames[-1] @ dh_transform(d, a, alpha, q + offset))
-    return frames
+CHAIN = from_dh([DHLink(a, alpha, d, offset, name=name, limits=tuple(lim))
+                 for (d, a, alpha, offset), name, lim in zip(DH_ER7, JOINT_NAMES, JOINT_LIMITS,
+                                                             strict=True)])
 
 
 def forward(joints_deg: np.ndarray) -> np.ndarray:
     """``tool2base`` of the flange for (5,) joint angles in degrees."""
-    return link_frames(np.asarray(joints_deg, float))[-1]
+    return CHAIN.forward(joints_deg)
 
 
 def tool_coordinates(tool2base: np.ndarray) -> np.ndarray:
@@ -75,18 +60,6 @@ def tool_coordinates(tool2base: np.ndarray) -> np.ndarray:
     up_in_plane = np.cross(z, side)
     roll = np.degrees(np.arctan2(float(x @ side), float(x @ up_in_plane)))
     return np.array([*tool2base[:3, 3], pitch, -roll])
-
-
-def tool_jacobian(joints_deg: np.ndarray) -> np.ndarray:
-    """(6, 5) geometric Jacobian of the flange: d(position mm, rotation vector rad) / d(joint
-    rad), in the base frame: column i is ``[z_i x (p - p_i), z_i]`` for revolute joint i."""
-    frames = link_frames(np.asarray(joints_deg, float))
-    tip = frames[-1][:3, 3]
-    cols = []
-    for f in frames[:-1]:
-        z, p = f[:3, 2], f[:3, 3]
-        cols.append(np.concatenate([np.cross(z, tip - p), z]))
-    return np.column_stack(cols)
 
 
 def inverse(coords: np.ndarray, dh=DH_ER7) -> np.ndarray | None:
@@ -116,66 +89,19 @@ def inverse(coords: np.ndarray, dh=DH_ER7) -> np.ndarray | None:
     return np.array([base, shoulder, elbow, wrist, roll])
 
 
-@dataclass
-class Clip:
-    """What the robot controller did to the last command."""
+class Tool:
+    """The Scorbot controller's Cartesian frame: tool moves (x, y, z mm, pitch, roll deg) in
+    the base frame, solved in closed form (:func:`inverse`); out of reach, the largest
+    reachable part of the command."""
 
-    clipped: bool = False
-    reason: str = ""
+    names = CARTESIAN_NAMES
+    kinds = ("translation",) * 3 + ("rotation",) * 2
 
-
-class ScorbotER7:
-    """The simulated arm: ``actuate`` takes joint moves or Cartesian tool moves (deg, mm)."""
-
-    def __init__(self, joints_deg: np.ndarray, control: str = "joint",
-                 flange2camera: np.ndarray | None = None, base2world: np.ndarray | None = None):
-        self.joints = np.asarray(joints_deg, float).copy()
-        self.control = control
-        self.flange2camera = transform(euler_to_matrix([0, 0, 90]), np.array([0.0, 0, 60])) \
-            if flange2camera is None else flange2camera
-        self.base2world = np.eye(4) if base2world is None else base2world
-        self.last_clip = Clip()
-        names = JOINT_NAMES if control == "joint" else CARTESIAN_NAMES
-        kinds = ("rotation",) * 5 if control == "joint" \
-            else ("translation",) * 3 + ("rotation",) * 2
-        # Fixation candidates, of which the controller picks the best-conditioned pair from
-        # measured image motion: base, wrist pitch, wrist roll under joint control (the paper
-        # uses pitch and roll; roll moves the fixation point only when the camera is off the
-        # roll axis); every Cartesian axis under Cartesian control. No actuator moves the
-        # camera along its optical axis.
-        fix: tuple[int, ...] = (0, 3, 4) if control == "joint" else (0, 1, 2, 3, 4)
-        self.actuators = Actuators(names=names, kinds=kinds, optical_axis=None,
-                                   fixation_axes=fix)
-
-    @property
-    def cam2world(self) -> np.ndarray:
-        return self.base2world @ forward(self.joints) @ self.flange2camera
-
-    def coordinates(self) -> np.ndarray:
-        return tool_coordinates(forward(self.joints))
-
-    def actuate(self, command: np.ndarray) -> Clip:
-        command = np.asarray(command, float)
-        if self.control == "joint":
-            wanted = self.joints + command
-        else:
-            wanted = self._solve(command)
-        clipped = np.clip(wanted, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
-        reasons = [f"{JOINT_NAMES[i]} limited to {clipped[i]:.1f} deg"
-                   for i in np.flatnonzero(np.abs(clipped - wanted) > 1e-9)]
-        if self.control != "joint" and self.last_clip.clipped:
-            reasons.insert(0, self.last_clip.reason)
-        self.joints = clipped
-        self.last_clip = Clip(bool(reasons), "; ".join(reasons))
-        return self.last_clip
-
-    def _solve(self, command: np.ndarray) -> np.ndarray:
-        """Joint target for a Cartesian move; out of reach: the largest reachable part of it."""
-        here = self.coordinates()
+    def solve(self, arm: Arm, command: np.ndarray) -> tuple[np.ndarray, str]:
+        here = tool_coordinates(forward(arm.joints))
         full = inverse(here + command)
-        self.last_clip = Clip()
         if full is not None:
-            return _unwrap(full, self.joints)
+            return _unwrap(full, arm.joints), ""
         lo, hi = 0.0, 1.0
         for _ in range(30):
             mid = (lo + hi) / 2
@@ -183,9 +109,27 @@ class ScorbotER7:
                 hi = mid
             else:
                 lo = mid
-        self.last_clip = Clip(True, f"out of reach: moved {lo:.0%} of the command")
         sol = inverse(here + lo * command)
-        return self.joints.copy() if sol is None else _unwrap(sol, self.joints)
+        note = f"out of reach: moved {lo:.0%} of the command"
+        return (arm.joints.copy() if sol is None else _unwrap(sol, arm.joints)), note
+
+
+def scorbot(joints_deg: np.ndarray, control: str = "joint",
+            flange2camera: np.ndarray | None = None,
+            base2world: np.ndarray | None = None) -> Arm:
+    """The simulated ER-VII with its camera in the hand.
+
+    Fixation candidates, of which the controller picks the best-conditioned pair from measured
+    image motion: base, wrist pitch, wrist roll under joint control (the paper uses pitch and
+    roll; roll moves the fixation point only when the camera is off the roll axis); every
+    Cartesian axis under Cartesian control. No actuator moves the camera along its optical
+    axis.
+    """
+    mount = transform(euler_to_matrix([0, 0, 90]), np.array([0.0, 0, 60])) \
+        if flange2camera is None else flange2camera
+    fix: tuple[int, ...] = (0, 3, 4) if control == "joint" else (0, 1, 2, 3, 4)
+    return Arm(CHAIN, joints_deg, control, mount, base2world, cartesian=Tool(),
+               fixation_axes=fix)
 
 
 def _unwrap(joints: np.ndarray, near: np.ndarray) -> np.ndarray:

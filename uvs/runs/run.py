@@ -12,8 +12,9 @@ from uvs.baselines.ibvs_servo import IbvsController, beliefs_of
 from uvs.geometry import euler_to_matrix, motion, position_error, rotation_angle_deg, transform
 from uvs.records import Move, Outcome
 from uvs.robots.actuation import Actuation
+from uvs.robots.arm import Arm
 from uvs.robots.free_flyer import FreeFlyer
-from uvs.robots.scorbot import ScorbotER7
+from uvs.robots.scorbot import scorbot
 from uvs.servo import Controller
 from uvs.spec.schema import Spec
 from uvs.world.scene_render import Look
@@ -76,11 +77,11 @@ class Run:
         self.render = render
         self.target2world = spec.cam2world("target")
         self.target_joints = spec.joints("target")
-        self.robot: FreeFlyer | ScorbotER7
+        self.robot: FreeFlyer | Arm
         if spec.robot.model == "scorbot_er7":
             joints = spec.joints("start") if start_joints is None else start_joints
             assert joints is not None
-            self.robot = ScorbotER7(joints, spec.robot.control, spec.robot.flange2camera())
+            self.robot = scorbot(joints, spec.robot.control, spec.robot.flange2camera())
         else:
             self.robot = FreeFlyer(spec.cam2world("start") if start2world is None
                                    else start2world, mount_matrix(spec))

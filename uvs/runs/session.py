@@ -8,12 +8,10 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
-import numpy as np
-
 from uvs import __version__
 from uvs.log import RunLog, utc_stamp
 from uvs.records import Move
-from uvs.robots.scorbot import JOINT_NAMES, ScorbotER7, link_frames
+from uvs.robots.arm import Arm
 from uvs.runs.run import Run, RunResult
 from uvs.spec.schema import Spec
 
@@ -91,13 +89,9 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             "wall_clock_start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     joint_names: tuple[str, ...] = ()
     links = None
-    if isinstance(run.robot, ScorbotER7):
-        joint_names = JOINT_NAMES
-        mount = run.robot.flange2camera
-
-        def links(joints):  # link origins, then the camera, for the stick drawing
-            frames = link_frames(joints)
-            return np.array([f[:3, 3] for f in frames] + [(frames[-1] @ mount)[:3, 3]])
+    if isinstance(run.robot, Arm):
+        joint_names = run.robot.chain.names
+        links = run.robot.link_points  # joint origins, end link and camera: a stick drawing
     log = RunLog(path, spec_text, meta, spec.servo.method, run.robot.actuators.names,
                  spec.layout().labels(), joint_names, links, live, spec.log.annotations)
     result: RunResult | None = None

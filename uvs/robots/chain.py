@@ -1,0 +1,180 @@
+"""A serial kinematic chain: forward kinematics and the geometric Jacobian, for the simulator.
+
+One representation serves every arm (the Scorbot, the ready arms, a DH table of the spec, a
+URDF): each joint is a fixed ``placement`` (its frame at zero, in the frame of the joint before
+it, or of the base for the first), then a motion about (revolute) or along (prismatic) a unit
+``axis`` of that frame by the joint variable; ``tool`` places the end link in the last joint's
+moved frame. Joint variables are in degrees (revolute) and length units (prismatic), as in the
+specs; the Jacobian is per radian and per length unit.
+
+Nothing here reaches the controller: it knows its joint readings and limits, not the chain.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+KINDS = ("revolute", "prismatic")
+MAX_JOINTS = 16
+
+
+def rotation_about(axis: np.ndarray, angle_rad: float) -> np.ndarray:
+    """(3, 3) rotation by ``angle_rad`` about a unit ``axis`` (Rodrigues)."""
+    x, y, z = axis
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    v = 1.0 - c
+    return np.array([[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+                     [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+                     [z * x * v - y * s, z * y * v + x * s, c + z * z * v]])
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    kind: str  # revolute | prismatic
+    placement: np.ndarray  # (4, 4) this joint's frame at zero, in the previous joint's frame
+    axis: np.ndarray  # (3,) unit vector in this joint's frame
+    limits: tuple[float, float]  # degrees (revolute) or length units (prismatic)
+
+    def motion(self, q: float) -> np.ndarray:
+        """(4, 4) motion of the joint at ``q`` (degrees or length units)."""
+        out = np.eye(4)
+        if self.kind == "revolute":
+            out[:3, :3] = rotation_about(self.axis, np.radians(q))
+        else:
+            out[:3, 3] = self.axis * q
+        return out
+
+
+@dataclass(frozen=True)
+class Chain:
+    """``joints`` from the base outwards and the end link's ``tool`` placement."""
+
+    joints: tuple[Joint, ...]
+    tool: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+    @property
+    def count(self) -> int:
+        return len(self.joints)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def limits(self) -> np.ndarray:
+        """(n, 2) joint limits, low then high."""
+        return np.array([j.limits for j in self.joints], float).reshape(-1, 2)
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        return tuple(j.kind for j in self.joints)
+
+    def frames(self, q: Sequence[float]) -> list[np.ndarray]:
+        """``frame2base`` of each joint (placed, before its own motion), then of the end link."""
+        q = np.asarray(q, float)
+        if q.shape != (self.count,):
+            raise ValueError(f"{self.count} joint values expected, got {q.shape}")
+        out = []
+        here = np.eye(4)
+        for joint, value in zip(self.joints, q, strict=True):
+            here = here @ joint.placement
+            out.append(here)
+            here = here @ joint.motion(float(value))
+        out.append(here @ self.tool)
+        return out
+
+    def forward(self, q: Sequence[float]) -> np.ndarray:
+        """``end2base``: the end link's pose at joint values ``q``."""
+        return self.frames(q)[-1]
+
+    def jacobian(self, q: Sequence[float], point: np.ndarray | None = None) -> np.ndarray:
+        """(6, n) geometric Jacobian in the base frame: d(velocity of ``point``, angular
+        velocity) / d(joint rate), ``point`` (base frame) by default the end link's origin.
+        Revolute column ``[a x (p - o), a]``, prismatic ``[a, 0]``, with ``a`` the joint's
+        axis and ``o`` its origin in the base frame."""
+        frames = self.frames(q)
+        tip = frames[-1][:3, 3] if point is None else np.asarray(point, float)
+        cols = np.zeros((6, self.count))
+        for i, (joint, f) in enumerate(zip(self.joints, frames, strict=False)):
+            a = f[:3, :3] @ joint.axis
+            if joint.kind == "revolute":
+                cols[:3, i] = np.cross(a, tip - f[:3, 3])
+                cols[3:, i] = a
+            else:
+                cols[:3, i] = a
+        return cols
+
+    def rates(self) -> np.ndarray:
+        """Per joint, the factor from the spec's unit to the Jacobian's (deg -> rad)."""
+        return np.array([np.pi / 180 if j.kind == "revolute" else 1.0 for j in self.joints])
+
+
+def _rx(deg: float) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :3] = rotation_about(np.array([1.0, 0.0, 0.0]), np.radians(deg))
+    return out
+
+
+def _rz(deg: float) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :3] = rotation_about(np.array([0.0, 0.0, 1.0]), np.radians(deg))
+    return out
+
+
+def _shift(x: float = 0.0, z: float = 0.0) -> np.ndarray:
+    out = np.eye(4)
+    out[0, 3], out[2, 3] = x, z
+    return out
+
+
+@dataclass(frozen=True)
+class DHLink:
+    """One row of a Denavit-Hartenberg table: lengths in the spec's units, angles in degrees.
+    For a revolute joint theta = q + offset; for a prismatic one d_total = q + offset and
+    ``theta`` is the fixed angle."""
+
+    a: float
+    alpha: float
+    d: float
+    offset: float = 0.0
+    kind: str = "revolute"
+    limits: tuple[float, float] = (-180.0, 180.0)
+    theta: float = 0.0
+    name: str = ""
+
+
+def from_dh(links: Sequence[DHLink], convention: str = "standard",
+            tool: np.ndarray | None = None) -> Chain:
+    """The chain of a DH table.
+
+    standard (Denavit-Hartenberg): link i is Rz(theta) Tz(d) Tx(a) Rx(alpha), the joint
+    moving theta (revolute) or d (prismatic); modified (Craig): Rx(alpha) Tx(a) Rz(theta) Tz(d).
+    ``tool``: the end link in the last link's frame.
+    """
+    if convention not in ("standard", "modified"):
+        raise ValueError(f"convention: standard or modified, got {convention!r}")
+    joints = []
+    pending = np.eye(4)  # the fixed part left over from the link before (standard DH)
+    for i, link in enumerate(links):
+        name = link.name or f"joint{i + 1}"
+        if link.kind not in KINDS:
+            raise ValueError(f"links[{i}].joint: revolute or prismatic, got {link.kind!r}")
+        if link.kind == "revolute":
+            fixed_theta, fixed_d = link.offset, link.d
+        else:
+            fixed_theta, fixed_d = link.theta, link.d + link.offset
+        if convention == "standard":
+            # Rz(q) commutes with Rz(offset) Tz(d); Tz(q) with Rz(theta) Tz(d)
+            placement = pending
+            pending = _rz(fixed_theta) @ _shift(z=fixed_d) @ _shift(x=link.a) @ _rx(link.alpha)
+        else:
+            placement = _rx(link.alpha) @ _shift(x=link.a) @ _rz(fixed_theta) \
+                @ _shift(z=fixed_d)
+        joints.append(Joint(name, link.kind, placement, np.array([0.0, 0.0, 1.0]),
+                            (float(link.limits[0]), float(link.limits[1]))))
+    end = pending if convention == "standard" else np.eye(4)
+    return Chain(tuple(joints), end @ (np.eye(4) if tool is None else tool))
