@@ -86,8 +86,9 @@ def test_ibvs_runs_as_a_method_and_says_calibrated(experiments, tmp_path):
     arm = tmp_path / "arm.yaml"
     arm.write_text((experiments / "fig4.yaml").read_text().replace(
         "method: broyden", "method: ibvs"))
-    out = CliRunner().invoke(main, ["validate", str(arm)])
-    assert out.exit_code == 2 and "servo.method: ibvs" in out.output
+    # on an arm it drives the joints through the arm's kinematic Jacobian (CALIBRATED)
+    out = CliRunner().invoke(main, ["run", str(arm), "--no-log"])
+    assert out.exit_code == 0 and "CALIBRATED" in out.output and "converged" in out.output
 
 
 def test_ibvs_beliefs_change_its_result(experiments):

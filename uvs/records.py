@@ -71,7 +71,10 @@ class Move:
     updated_column: int | None = None  # actuator whose column changed this move (-1: all)
     note: str = ""
     cam2world: np.ndarray | None = None
-    target2world: np.ndarray | None = None
+    target2world: np.ndarray | None = None  # the camera's target (a camera that moves)
+    # eye-to-hand: the end link, which carries the landmarks, and its target
+    end2world: np.ndarray | None = None
+    target_end2world: np.ndarray | None = None
     joints: np.ndarray | None = None
     image: np.ndarray | None = None
     points: tuple[np.ndarray, ...] = ()  # measured image points per landmark (features: points)

@@ -38,8 +38,11 @@ class IbvsController:
 
     def __init__(self, measure: Callable[[], Measurement], actuate: Callable[[np.ndarray], object],
                  count: int, beliefs: Beliefs, desired_px: list[np.ndarray], tolerance: float,
-                 max_moves: int):
+                 max_moves: int, to_command: Callable[[np.ndarray], np.ndarray] | None = None):
         self._measure, self._actuate, self.count = measure, actuate, count
+        # the robot's command for a camera twist: the free flyer's own axes, or an arm's
+        # through its kinematics (uvs.baselines.ibvs_arm)
+        self.to_command = to_command
         self.beliefs, self.tolerance, self.max_moves = beliefs, tolerance, max_moves
         b = beliefs
         self.desired = np.vstack([(p - b.principal_point) / b.focal_length for p in desired_px])
@@ -92,6 +95,8 @@ class IbvsController:
                 self._stop("diverged", f"move {self.moves}: velocity not finite")
                 return
             command = np.concatenate([v[:3], np.degrees(v[3:])])
+            if self.to_command is not None:
+                command = self.to_command(command)
             self._actuate(command)
             self.moves += 1
             meas = self._measure()

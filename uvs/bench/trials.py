@@ -15,18 +15,20 @@ import numpy as np
 from uvs.baselines.ibvs import Gain
 from uvs.bench.intervals import median_interval, wilson
 from uvs.errors import UvsError
-from uvs.geometry import look_at, position_error, rotation_angle_deg
+from uvs.geometry import euler_to_matrix, look_at, position_error, rotation_angle_deg, transform
 from uvs.runs.run import Run, run_spec
 from uvs.spec.schema import Spec
+from uvs.world.landmarks import Landmark
 from uvs.world.visibility import unseen
 
 METHODS = ("perturbation", "calibration", "broyden", "ibvs")
 MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is declared empty
 
 
-def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain | None = None,
+def run_baseline(spec, start2world: np.ndarray | None, noise: float = 0.0,
+                 gain: Gain | None = None,
                  on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None,
-                 stream: int | None = None):
+                 stream: int | None = None, start_joints: np.ndarray | None = None):
     """CALIBRATED BASELINE on a uvs scene: ``spec`` run with ``servo.method: ibvs`` (see
     :mod:`uvs.baselines.ibvs_servo`) from ``start2world``; ``gain`` overrides ``servo.ibvs``'s.
     Returns a :class:`~uvs.runs.run.RunResult`; ``on_pose(cam2world, target2world)`` after
@@ -37,11 +39,11 @@ def run_baseline(spec, start2world: np.ndarray, noise: float = 0.0, gain: Gain |
         servo["ibvs"] = spec.servo.ibvs.model_copy(update={"gain": gain.value,
                                                             "adaptive": gain.adaptive})
     spec = spec.model_copy(update={"servo": spec.servo.model_copy(update=servo)})
-    run = Run(spec, render=False, start2world=start2world, pixel_noise=noise, stream=stream)
+    run = Run(spec, render=False, start2world=start2world, pixel_noise=noise, stream=stream,
+              start_joints=start_joints)
     for move in run.moves():
         if on_pose is not None and move.move > 0:
-            assert move.cam2world is not None and move.target2world is not None
-            on_pose(move.cam2world, move.target2world)
+            on_pose(run.pose(), run.target2world)
     assert run.result is not None
     return run.result
 
@@ -94,6 +96,47 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
     return out
 
 
+def random_joint_starts(spec: Spec, count: int, rng: int | None = 0) -> list[np.ndarray]:
+    """``count`` start configurations of an arm (``bench.start_region.kind: joints``): each
+    joint uniform within +-``joint_half_width`` degrees (or length units) of the target's,
+    inside its limits, redrawn where a landmark is behind the camera, seen from its other side
+    than at the target, or (bounded field of view) outside the image."""
+    chain = spec.robot.chain()
+    target = spec.joints("target")
+    assert chain is not None and target is not None
+    half = np.broadcast_to(np.asarray(spec.bench.start_region.joint_half_width, float),
+                           target.shape)
+    lo, hi = chain.limits[:, 0], chain.limits[:, 1]
+    gen = np.random.default_rng(rng)
+    intr = spec.intrinsics()
+    bounded = spec.camera.field_of_view == "bounded"
+    end2camera = spec.robot.flange2camera()
+    fixed = spec.fixed_camera()
+    target_landmarks = spec.landmark_objects("target")
+    sides = [lm.side(spec.cam2world("target")) for lm in target_landmarks]
+    carried = [(i, transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float)))
+               for i, lm in enumerate(spec.landmarks) if lm.frame == "end"]
+    out: list[np.ndarray] = []
+    draws = 0
+    while len(out) < count:
+        draws += 1
+        if draws > MAX_DRAWS * (len(out) + 1):
+            raise UvsError(f"bench.start_region: {draws - 1} draws gave {len(out)} valid start "
+                           f"configurations of {count}; narrow joint_half_width")
+        q = target + gen.uniform(-half, half)
+        if np.any(q < lo) or np.any(q > hi):
+            continue
+        end = chain.forward(q)
+        pose = fixed if fixed is not None else end @ end2camera
+        landmarks = list(target_landmarks)
+        for i, plane2end in carried:
+            landmarks[i] = Landmark(landmarks[i].vertices, end @ plane2end)
+        if unseen(landmarks, pose, intr, bounded, sides):
+            continue
+        out.append(q)
+    return out
+
+
 @dataclass(frozen=True)
 class Trial:
     method: str
@@ -110,11 +153,14 @@ class Trial:
     appearance: str = "affine"  # the uncalibrated methods' omega; ibvs uses image points
     sweep: tuple[tuple[str, str], ...] = ()  # (spec key, value) of a --sweep variant
     frames: int = 0  # camera frames measured after moves (several averaged at rest)
+    joints_at_limit: int = -1  # arms: joints at a limit when the run ended (-1: no joints)
 
     def row(self) -> dict:
         d = asdict(self)
         d["success"] = int(self.success)
         del d["sweep"]
+        if self.joints_at_limit < 0:
+            del d["joints_at_limit"]
         d.update(dict(self.sweep))
         return d
 
@@ -135,6 +181,7 @@ class Job:
     moving: bool = False
     log_dir: str = ""  # write this run's MCAP log here (uncalibrated methods)
     sweep: tuple[tuple[str, str], ...] = ()
+    start_joints: tuple[float, ...] = ()  # an arm's start configuration (start2world unused)
 
 
 def with_method(spec: Spec, method: str, **servo) -> Spec:
@@ -153,10 +200,11 @@ def run_job(job: Job) -> Trial:
     """Run one bench job (any executor calls this)."""
     spec = Spec.model_validate_json(job.spec_json)
     start = np.array(job.start2world)
+    joints = {"start_joints": np.array(job.start_joints)} if job.start_joints else {}
     if job.moving:
         return _moving(spec, job, start)
     if job.method == "ibvs":
-        result = run_baseline(spec, start, job.noise, stream=job.start)
+        result = run_baseline(spec, start, job.noise, stream=job.start, **joints)
     elif job.log_dir:
         from pathlib import Path
 
@@ -167,15 +215,16 @@ def run_job(job: Job) -> Trial:
         path = Path(job.log_dir) / (f"{job.method}{tag}-noise{job.noise:g}-start"
                                     f"{job.start:03d}.mcap")
         result = logged_run(with_method(spec, job.method), spec.model_dump_json(), path,
-                            start2world=start, pixel_noise=job.noise, stream=job.start)
+                            start2world=start, pixel_noise=job.noise, stream=job.start,
+                            **joints)
     else:
         result = run_spec(with_method(spec, job.method), start2world=start,
-                          pixel_noise=job.noise, stream=job.start)
+                          pixel_noise=job.noise, stream=job.start, **joints)
     return Trial(job.method, job.noise, job.start, result.outcome.status,
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error,
                  appearance=_appearance(spec, job.method), sweep=job.sweep,
-                 frames=result.outcome.frames)
+                 frames=result.outcome.frames, joints_at_limit=result.joints_at_limit)
 
 
 def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
@@ -214,8 +263,14 @@ def _appearance(spec: Spec, method: str) -> str:
 def make_jobs(spec: Spec, methods: list[str], noises: list[float], starts: int,
               moving: bool = False, log_dir: str = "",
               sweep: tuple[tuple[str, str], ...] = ()) -> list[Job]:
-    poses = random_starts(spec, starts, rng=spec.seed)
     payload = spec.model_dump_json()
+    if spec.robot.arm:  # an arm's starts: configurations (bench.start_region.kind: joints)
+        configs = random_joint_starts(spec, starts, rng=spec.seed)
+        here = tuple(map(tuple, np.eye(4)))
+        return [Job(payload, m, n, i, here, 0.01 if n == 0 else 0.02, moving, log_dir, sweep,
+                    tuple(float(v) for v in q))
+                for n in noises for m in methods for i, q in enumerate(configs)]
+    poses = random_starts(spec, starts, rng=spec.seed)
     return [Job(payload, m, n, i, tuple(map(tuple, p)), 0.01 if n == 0 else 0.02, moving,
                 log_dir, sweep) for n in noises for m in methods for i, p in enumerate(poses)]
 

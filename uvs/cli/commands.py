@@ -475,8 +475,6 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     levels = _numbers("--noise", noise, 0.0, 100.0, 20)
     loaded, _text = _load(spec)
     loaded = with_appearance(loaded, appearance, "--appearance")
-    if loaded.robot.model != "free_flyer" and "ibvs" in names:
-        raise BadInput(f"{spec}: robot.model: the ibvs baseline drives the free flyer only")
     if moving and loaded.target_motion is None:
         raise BadInput(f"{spec}: target_motion: --moving needs a target_motion in the spec")
     out = check_folder("--out" if out_dir else "log.dir", out_dir or

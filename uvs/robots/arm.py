@@ -39,6 +39,10 @@ class Cartesian(Protocol):
         command could be carried out only in part."""
         ...
 
+    def command_for(self, arm: Arm, joints: np.ndarray) -> np.ndarray:
+        """The command that takes the end link from where it is to where ``joints`` put it."""
+        ...
+
 
 class EndPose:
     """Cartesian moves of the end link in the base frame: (x, y, z) in length units, then a
@@ -70,6 +74,11 @@ class EndPose:
         note = "" if err < 1e-9 else \
             f"out of reach or at a limit: the end link stops {err:.2g} from the command"
         return q, note
+
+    def command_for(self, arm: Arm, joints: np.ndarray) -> np.ndarray:
+        here, there = arm.chain.forward(arm.joints), arm.chain.forward(joints)
+        turn = Rotation.from_matrix(there[:3, :3] @ here[:3, :3].T).as_rotvec()
+        return np.concatenate([there[:3, 3] - here[:3, 3], np.degrees(turn)])
 
 
 class Arm:

@@ -113,6 +113,9 @@ class Tool:
         note = f"out of reach: moved {lo:.0%} of the command"
         return (arm.joints.copy() if sol is None else _unwrap(sol, arm.joints)), note
 
+    def command_for(self, arm: Arm, joints: np.ndarray) -> np.ndarray:
+        return tool_coordinates(forward(joints)) - tool_coordinates(forward(arm.joints))
+
 
 def scorbot(joints_deg: np.ndarray, control: str = "joint",
             flange2camera: np.ndarray | None = None,

@@ -8,15 +8,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uvs.baselines.ibvs_arm import arm_command
 from uvs.baselines.ibvs_servo import IbvsController, beliefs_of
 from uvs.geometry import euler_to_matrix, motion, position_error, rotation_angle_deg, transform
 from uvs.records import Move, Outcome
 from uvs.robots.actuation import Actuation
 from uvs.robots.arm import Arm
 from uvs.robots.free_flyer import FreeFlyer
-from uvs.robots.scorbot import scorbot
 from uvs.servo import Controller
+from uvs.spec.robot import build_arm
 from uvs.spec.schema import Spec
+from uvs.world.landmarks import Landmark
+from uvs.world.render import render_view
 from uvs.world.scene_render import Look
 from uvs.world.sim import Scene
 
@@ -30,6 +33,7 @@ class RunResult:
     orientation_error: float  # degrees
     start_distance: float
     path_length: float
+    joints_at_limit: int = -1  # an arm's joints at a limit when the run ended (-1: no joints)
 
     @property
     def path_ratio(self) -> float:
@@ -78,18 +82,26 @@ class Run:
         self.target2world = spec.cam2world("target")
         self.target_joints = spec.joints("target")
         self.robot: FreeFlyer | Arm
-        if spec.robot.model == "scorbot_er7":
+        if spec.robot.arm:
             joints = spec.joints("start") if start_joints is None else start_joints
             assert joints is not None
-            self.robot = scorbot(joints, spec.robot.control, spec.robot.flange2camera())
+            self.robot = build_arm(spec.robot, joints, spec.fixed_camera())
         else:
             self.robot = FreeFlyer(spec.cam2world("start") if start2world is None
                                    else start2world, mount_matrix(spec))
         self.actuation = actuation_of(spec, self.robot.actuators.count, self.streams.actuation)
-        self.start2world = self.robot.cam2world.copy()
+        # eye-to-hand: the servoed pose is the end link's, which carries the landmarks
+        self.carried = [(i, transform(euler_to_matrix(lm.rotation), np.asarray(lm.position)))
+                        for i, lm in enumerate(spec.landmarks) if lm.frame == "end"]
+        if self.carried:
+            end = spec.end2world("target")
+            assert end is not None
+            self.target2world = end
+        self.start2world = self.pose().copy()
         self.scene = make_scene(spec, pixel_noise=pixel_noise,
                                 features="points" if spec.servo.method == "ibvs" else None,
                                 streams=self.streams)
+        self._carry()
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
             if spec.servo.fixation_mode == "computed" else None
@@ -99,7 +111,8 @@ class Run:
             self.controller = IbvsController(
                 measure=lambda: self.scene.measure(self.robot.cam2world),
                 actuate=self._actuate, count=self.robot.actuators.count,
-                beliefs=beliefs_of(spec, self.scene, self.robot, self.target2world),
+                to_command=arm_command(self.robot) if isinstance(self.robot, Arm) else None,
+                beliefs=beliefs_of(spec, self.scene, self.robot, spec.cam2world("target")),
                 desired_px=self.scene.target_points, tolerance=spec.servo.tolerance,
                 max_moves=spec.servo.max_moves)
         else:
@@ -111,10 +124,36 @@ class Run:
         self.path_length = 0.0
         self.result: RunResult | None = None
 
+    def target_image(self) -> np.ndarray:
+        """The camera's image of the target view (what the log shows as the target)."""
+        scene = self.scene
+        if scene.contours is not None:
+            return scene.frame(scene.target_image)
+        return render_view(self.spec.landmark_objects("target"), self.spec.cam2world("target"),
+                           scene.intrinsics)
+
+    def pose(self) -> np.ndarray:
+        """The servoed pose (the truth): the camera's, or eye-to-hand the end link's."""
+        if self.carried:
+            assert isinstance(self.robot, Arm)
+            return self.robot.end2world
+        return self.robot.cam2world
+
+    def _carry(self) -> None:
+        """Landmarks on the end link go where it is."""
+        if not self.carried:
+            return
+        assert isinstance(self.robot, Arm)
+        landmarks = list(self.scene.landmarks)
+        for i, plane2end in self.carried:
+            landmarks[i] = Landmark(landmarks[i].vertices, self.robot.end2world @ plane2end)
+        self.scene.landmarks = landmarks
+
     def _actuate(self, command: np.ndarray) -> object:
         """The robot moves; with a moving target the landmarks (and the target pose, which is
         defined relative to them) move on by one move's worth."""
         out = self.robot.actuate(self.actuation.execute(command))
+        self._carry()
         self.scene.tick()
         if self.world_motion is not None:
             self.scene.move_landmarks(self.world_motion)
@@ -122,9 +161,9 @@ class Run:
         return out
 
     def moves(self) -> Iterator[Move]:
-        last = self.robot.cam2world[:3, 3].copy()
+        last = self.pose()[:3, 3].copy()
         for move in self.controller.run():
-            here = self.robot.cam2world[:3, 3]
+            here = self.pose()[:3, 3]
             self.path_length += float(np.linalg.norm(here - last))
             last = here.copy()
             yield self._with_truth(move)
@@ -148,7 +187,10 @@ class Run:
         outlines = tuple(self.scene.contours.outlines()) if self.render and \
             self.spec.log.annotations and self.scene.contours is not None else ()
         return dataclasses.replace(move, cam2world=self.robot.cam2world.copy(),
-                                   target2world=self.target2world,
+                                   target2world=None if self.carried else self.target2world,
+                                   end2world=self.pose().copy() if self.carried else None,
+                                   target_end2world=self.target2world if self.carried
+                                   else None,
                                    joints=None if joints is None else joints.copy(),
                                    target_joints=self.target_joints, image=image,
                                    points=last.points, outlines=outlines,
@@ -161,10 +203,11 @@ class Run:
     def _evaluate(self, outcome: Outcome | None) -> RunResult:
         assert outcome is not None
         return RunResult(outcome,
-                         position_error(self.robot.cam2world, self.target2world),
-                         rotation_angle_deg(self.robot.cam2world, self.target2world),
+                         position_error(self.pose(), self.target2world),
+                         rotation_angle_deg(self.pose(), self.target2world),
                          position_error(self.start2world, self.target2world),
-                         self.path_length)
+                         self.path_length,
+                         int(self.robot.at_limit().sum()) if isinstance(self.robot, Arm) else -1)
 
 
 def mount_matrix(spec: Spec) -> np.ndarray:

@@ -97,8 +97,7 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
     result: RunResult | None = None
     try:
         scene = run.scene
-        target_image = scene.frame(scene.target_image) if scene.contours is not None \
-            else scene.render(run.target2world)
+        target_image = run.target_image()
         log.write_scene([lm.world_vertices() for lm in scene.landmarks], target_image,
                         scene.target_points if scene.contours is None else None,
                         None if scene.contours is None else scene.contours.target_outlines)

@@ -18,28 +18,18 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
 from uvs.errors import SpecError
 from uvs.geometry import euler_to_matrix, look_at, transform
 from uvs.layout import FeatureLayout
 from uvs.servo.config import ServoConfig
 from uvs.spec.file import load_yaml, read_text
+from uvs.spec.robot import RobotSpec
+from uvs.spec.types import Angle, Length, Rot3, Strict, Vec3
 from uvs.vision.moments import affine_from_moments, polygon_moments
 from uvs.world.camera import Intrinsics, in_front
 from uvs.world.landmarks import Landmark, preset_vertices
-
-# World lengths (positions, vertices, directions) and angles: bounded so that no product of
-# them overflows; a scene a thousand times larger than the paper's fits easily.
-Length = Annotated[float, Field(ge=-1e4, le=1e4)]
-Angle = Annotated[float, Field(ge=-360, le=360)]
-Vec3 = tuple[Length, Length, Length]
-Rot3 = tuple[Angle, Angle, Angle]
-
-
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
 
 Coefficient = Annotated[float, Field(ge=-10, le=10)]
 
@@ -57,6 +47,7 @@ class CameraSpec(Strict):
     target_frames: Annotated[int, Field(ge=1, le=10_000)] = 256
     distortion: tuple[Coefficient, Coefficient, Coefficient, Coefficient, Coefficient] = \
         (0.0, 0.0, 0.0, 0.0, 0.0)  # OpenCV k1, k2, p1, p2, k3 (the truth: never told the servo)
+    pose: PoseSpec | None = None  # robot.camera: fixed: where the camera is in the world
 
     @model_validator(mode="after")
     def _no_fold(self) -> CameraSpec:
@@ -80,6 +71,9 @@ class LandmarkSpec(Strict):
     position: Vec3 = (0.0, 0.0, 0.0)
     rotation: Rot3 = (0.0, 0.0, 0.0)
     albedo: Annotated[float, Field(ge=0, le=1)] = 1.0  # with scene.light: its reflectance
+    # world: placed in the world; end: carried by the arm's end link (position and rotation
+    # in its frame), watched by a fixed camera
+    frame: Literal["world", "end"] = "world"
 
     @model_validator(mode="after")
     def _one_shape(self) -> LandmarkSpec:
@@ -107,62 +101,20 @@ class LandmarkSpec(Strict):
         return v
 
 
-class MountSpec(Strict):
-    position: Vec3 = (0.0, 0.0, 60.0)  # mm, in the tool flange frame
-    rotation: Rot3 = (0.0, 0.0, 90.0)  # extrinsic XYZ degrees: image y points down at zero
-
-
-Fraction = Annotated[float, Field(ge=-0.9, le=10)]
-DeadBand = Annotated[float, Field(ge=0, le=1e3)]
-
-
-class ActuationSpec(Strict):
-    """How the robot executes a command (the truth, never told the servo): per actuator a
-    scale error, Gaussian noise proportional to the command, backlash on direction changes."""
-
-    scale_error: list[Fraction] | None = None  # one fraction per actuator: executed (1 + e) x
-    noise: Annotated[float, Field(ge=0, le=1)] = 0.0  # std, fraction of each command's size
-    backlash: list[DeadBand] | None = None  # one dead band per actuator, in its units
-
-
-class RobotSpec(Strict):
-    model: Literal["free_flyer", "scorbot_er7"] = "free_flyer"
-    control: Literal["joint", "cartesian"] = "joint"
-    camera_mount: MountSpec = MountSpec()
-    mount_rotation: Rot3 = (0.0, 0.0, 0.0)  # free flyer: actuator frame -> camera frame (deg)
-    actuation: ActuationSpec = ActuationSpec()
-
-    @model_validator(mode="after")
-    def _per_actuator(self) -> RobotSpec:
-        count = 6 if self.model == "free_flyer" else 5
-        for key in ("scale_error", "backlash"):
-            values = getattr(self.actuation, key)
-            if values is not None and len(values) != count:
-                raise ValueError(f"actuation.{key}: one value per actuator ({count} for "
-                                 f"{self.model}), got {len(values)}")
-        if self.model != "free_flyer" and any(self.mount_rotation):
-            raise ValueError("mount_rotation: for the free flyer (the arm's camera is placed "
-                             "by camera_mount)")
-        return self
-
-    def flange2camera(self) -> np.ndarray:
-        m = self.camera_mount
-        return transform(euler_to_matrix(m.rotation), np.asarray(m.position, float))
-
-
-Vec5 = tuple[Angle, Angle, Angle, Angle, Angle]
+Joints = Annotated[list[Length], Field(min_length=1, max_length=16)]
 Tool = tuple[Length, Length, Length, Angle, Angle]
 
 
 class PoseSpec(Strict):
     """A camera pose (free flyer: position + rotation or look_at) or an arm configuration
-    (scorbot_er7: joints in degrees, or a Cartesian tool pose x, y, z mm, pitch, roll deg)."""
+    (joints: degrees, or length units for prismatic joints; for the Scorbot also a Cartesian
+    tool pose x, y, z mm, pitch, roll deg)."""
 
     position: Vec3 | None = None
     rotation: Rot3 | None = None
     look_at: Vec3 | None = None
     up: Vec3 = (0.0, -1.0, 0.0)
-    joints: Vec5 | None = None
+    joints: Joints | None = None
     tool: Tool | None = None
 
     @model_validator(mode="after")
@@ -188,6 +140,9 @@ class PoseSpec(Strict):
             return look_at(self.position, self.look_at, self.up)
         assert self.rotation is not None
         return transform(euler_to_matrix(self.rotation), np.asarray(self.position, float))
+
+
+CameraSpec.model_rebuild()
 
 
 class PerturbationSpec(Strict):
@@ -323,12 +278,16 @@ Distance = Annotated[float, Field(gt=0, le=1e3)]
 class StartRegionSpec(Strict):
     """Where ``uvs bench`` draws start positions around the target position."""
 
-    kind: Literal["box", "shell"] = "box"
+    kind: Literal["box", "shell", "joints"] = "box"  # joints: an arm's configurations
     half_size: Annotated[float, Field(gt=0, le=1e3)] = 4.0  # box: +-half_size on each axis
     radius: tuple[Distance, Distance] = (2.0, 6.0)  # shell: distance range from
     # the target, smaller first
     aim: Annotated[float, Field(ge=0, le=1e3)] = 0.5  # the camera looks at the landmarks +-
     roll: Annotated[float, Field(ge=0, le=180)] = 10.0  # and is rolled by up to +- this (deg)
+    # joints: each joint within +- this of the target's (degrees; one value, or one a joint)
+    joint_half_width: Annotated[float, Field(gt=0, le=360)] | \
+        Annotated[list[Annotated[float, Field(ge=0, le=360)]],
+                  Field(min_length=1, max_length=16)] = 10.0
 
     @model_validator(mode="after")
     def _ordered(self) -> StartRegionSpec:
@@ -369,30 +328,54 @@ class Spec(Strict):
 
     # -- builders --------------------------------------------------------------------------
     def joints(self, which: str) -> np.ndarray | None:
-        """Joint angles (deg) of the arm's start or target; None for the free flyer."""
-        from uvs.robots.scorbot import inverse
-
+        """Joint values of the arm's start or target; None for the free flyer."""
         pose: PoseSpec = getattr(self, which)
         if pose.joints is not None:
             return np.asarray(pose.joints, float)
         if pose.tool is not None:
+            from uvs.robots.scorbot import inverse
+
             return inverse(np.asarray(pose.tool, float))
         return None
 
-    def cam2world(self, which: str) -> np.ndarray:
-        """Camera pose of the start or target (the arm's through its kinematics)."""
-        if self.robot.model == "scorbot_er7":
-            from uvs.robots.scorbot import forward
+    def end2world(self, which: str) -> np.ndarray | None:
+        """The arm's end link at the start or target (None for the free flyer)."""
+        chain = self.robot.chain()
+        joints = self.joints(which)
+        if chain is None or joints is None:
+            return None
+        return chain.forward(joints)
 
-            joints = self.joints(which)
-            assert joints is not None
-            return forward(joints) @ self.robot.flange2camera()
+    def fixed_camera(self) -> np.ndarray | None:
+        """``cam2world`` of a camera fixed in the world (``robot.camera: fixed``)."""
+        if self.robot.camera != "fixed":
+            return None
+        assert self.camera.pose is not None
+        return self.camera.pose.cam2world()
+
+    def cam2world(self, which: str) -> np.ndarray:
+        """Camera pose of the start or target (an arm's through its kinematics)."""
+        if self.robot.camera == "fixed":
+            fixed = self.fixed_camera()
+            assert fixed is not None
+            return fixed
+        end = self.end2world(which)
+        if end is not None:
+            return end @ self.robot.flange2camera()
         return getattr(self, which).cam2world()
 
-    def landmark_objects(self) -> list[Landmark]:
-        return [Landmark(lm.polygon(),
-                         transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float)))
-                for lm in self.landmarks]
+    def landmark_objects(self, which: str = "target") -> list[Landmark]:
+        """The landmarks in the world; those on the end link where it is at ``which``."""
+        end = self.end2world(which) if any(lm.frame == "end" for lm in self.landmarks) \
+            else None
+        out = []
+        for lm in self.landmarks:
+            plane = transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float))
+            if lm.frame == "end":
+                assert end is not None
+                plane = end @ plane
+            out.append(Landmark(lm.polygon(), plane))
+        return out
 
     def layout(self) -> FeatureLayout:
         """Where each landmark's appearance parameters sit in omega."""
@@ -505,6 +488,7 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
         if len(errors) > 1:
             problem += f" (and {len(errors) - 1} more problem{'s' * (len(errors) > 2)})"
         raise SpecError(path, key, problem) from None
+    spec = _with_urdf(spec, path)
     _check_visibility(spec, path)
     check_appearance(spec, path)
     if spec.scene.background.image is not None:
@@ -518,9 +502,6 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
         spec = spec.model_copy(update={"scene": scene.model_copy(update={
             "background": scene.background.model_copy(update={
                 "image": str(target.resolve())})})})
-    if spec.servo.method == "ibvs" and spec.robot.model != "free_flyer":
-        raise SpecError(path, "servo.method", "ibvs, the calibrated baseline, drives the free "
-                        "flyer only (it would need the arm's kinematic Jacobian)")
     return spec
 
 
@@ -547,33 +528,100 @@ def check_appearance(spec: Spec, path: str) -> None:
                             f"{len(lm.polygon())})")
 
 
-def _check_robot_poses(spec: Spec, path: str) -> None:
-    from uvs.robots.scorbot import JOINT_LIMITS, inverse
+def _with_urdf(spec: Spec, path: str) -> Spec:
+    """``robot.urdf`` resolved against the spec's folder and read into its chain (a URDF that
+    cannot give the chain is refused naming the key)."""
+    robot = spec.robot
+    if robot.model != "urdf":
+        return spec
+    from uvs.robots.urdf import UrdfError
 
-    arm = spec.robot.model == "scorbot_er7"
+    assert robot.urdf is not None
+    target = Path(robot.urdf) if Path(robot.urdf).is_absolute() \
+        else Path(path).parent / robot.urdf
+    if not target.is_file():
+        raise SpecError(path, "robot.urdf", f"no such file: {target}")
+    robot = robot.model_copy(update={"urdf": str(target.resolve())})
+    try:
+        chain = robot.chain()
+    except UrdfError as exc:
+        msg = str(exc)
+        key = next((f"robot.{k}" for k in ("base_link", "end_link") if msg.startswith(k + ":")),
+                   "robot.urdf")
+        raise SpecError(path, key, msg.removeprefix(key.removeprefix("robot.") + ": ")) from None
+    assert chain is not None
+    count = robot.actuator_count() or chain.count
+    for key in ("scale_error", "backlash"):
+        values = getattr(robot.actuation, key)
+        if values is not None and len(values) != count:
+            raise SpecError(path, f"robot.actuation.{key}", f"one value per actuator ({count} "
+                            f"for this URDF's chain), got {len(values)}")
+    return spec.model_copy(update={"robot": robot})
+
+
+def _check_robot_poses(spec: Spec, path: str) -> None:
+    from uvs.robots.scorbot import inverse
+
+    robot = spec.robot
+    for i, lm in enumerate(spec.landmarks):
+        if lm.frame == "end" and robot.camera != "fixed":
+            raise SpecError(path, f"landmarks[{i}].frame", "end: a landmark on the end link is "
+                            "watched by a fixed camera (robot.camera: fixed); a camera in the "
+                            "hand moves with it and sees no change")
+    if robot.camera == "fixed":
+        if spec.camera.pose is None or spec.camera.pose.position is None:
+            raise SpecError(path, "camera.pose", "robot.camera: fixed needs the camera's pose "
+                            "in the world: position with rotation or look_at")
+        if not any(lm.frame == "end" for lm in spec.landmarks):
+            raise SpecError(path, "landmarks", "robot.camera: fixed watches the arm: put a "
+                            "landmark on the end link (frame: end)")
+    elif spec.camera.pose is not None:
+        raise SpecError(path, "camera.pose", "for robot.camera: fixed (a moving camera's pose "
+                        "is start and target)")
+    chain = robot.chain()
+    region = spec.bench.start_region
+    if chain is None and region.kind == "joints":
+        raise SpecError(path, "bench.start_region.kind", "joints: for arms (the free flyer's "
+                        "starts are a box or a shell)")
+    if chain is not None and "kind" in region.model_fields_set and region.kind != "joints":
+        raise SpecError(path, "bench.start_region.kind", f"{region.kind}: an arm's starts are "
+                        "drawn in joint space (kind: joints, joint_half_width)")
+    half = region.joint_half_width
+    if chain is not None and isinstance(half, list) and len(half) != chain.count:
+        raise SpecError(path, "bench.start_region.joint_half_width", f"one value, or one per "
+                        f"joint ({chain.count}), got {len(half)}")
     for which in ("start", "target"):
         pose: PoseSpec = getattr(spec, which)
-        if not arm and pose.position is None:
+        if chain is None and pose.position is None:
             raise SpecError(path, which, "the free flyer's pose is a position with rotation or "
-                            "look_at (joints and tool are for scorbot_er7)")
-        if arm and pose.joints is None and pose.tool is None:
-            raise SpecError(path, which, "scorbot_er7 poses are joints: [5 angles, deg] or "
-                            "tool: [x, y, z mm, pitch, roll deg]")
-        if arm and pose.tool is not None:
-            if spec.robot.control != "cartesian":
+                            "look_at (joints and tool are for arms)")
+        if chain is None:
+            continue
+        if pose.joints is None and pose.tool is None:
+            raise SpecError(path, which, f"an arm's pose is joints: [{chain.count} values] "
+                            + ("or tool: [x, y, z mm, pitch, roll deg]"
+                               if robot.model == "scorbot_er7" else ""))
+        if pose.tool is not None:
+            if robot.model != "scorbot_er7":
+                raise SpecError(path, f"{which}.tool", "a tool pose is the Scorbot's; give "
+                                "joints")
+            if robot.control != "cartesian":
                 raise SpecError(path, f"{which}.tool", "a tool pose needs robot.control: "
                                 "cartesian (give joints for joint control)")
             if inverse(np.asarray(pose.tool, float)) is None:
                 raise SpecError(path, f"{which}.tool", "out of the arm's reach")
-        joints = spec.joints(which) if arm else None
-        if joints is not None:
-            lo, hi = JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]
-            bad = np.flatnonzero((joints < lo - 1e-9) | (joints > hi + 1e-9))
-            if bad.size:
-                i = int(bad[0])
-                raise SpecError(path, f"{which}.{'joints' if pose.joints else 'tool'}",
-                                f"joint {i} at {joints[i]:.1f} deg is outside its limits "
-                                f"[{lo[i]:g}, {hi[i]:g}]")
+        key = f"{which}.{'joints' if pose.joints is not None else 'tool'}"
+        joints = spec.joints(which)
+        assert joints is not None
+        if joints.size != chain.count:
+            raise SpecError(path, key, f"{chain.count} joint values for {robot.model}, got "
+                            f"{joints.size}")
+        lo, hi = chain.limits[:, 0], chain.limits[:, 1]
+        bad = np.flatnonzero((joints < lo - 1e-9) | (joints > hi + 1e-9))
+        if bad.size:
+            i = int(bad[0])
+            raise SpecError(path, key, f"joint {i} ({chain.names[i]}) at {joints[i]:g} is "
+                            f"outside its limits [{lo[i]:g}, {hi[i]:g}]")
 
 
 def _check_visibility(spec: Spec, path: str) -> None:
@@ -582,7 +630,7 @@ def _check_visibility(spec: Spec, path: str) -> None:
     for which in ("start", "target"):
         pose = spec.cam2world(which)
         side = []
-        for i, lm in enumerate(spec.landmark_objects()):
+        for i, lm in enumerate(spec.landmark_objects(which)):
             if not in_front(lm.world_vertices(), pose):
                 raise SpecError(path, which, f"landmark {i} is (partly) behind the camera")
             side.append(lm.side(pose))  # landmarks are two-sided planes
