@@ -1,8 +1,9 @@
 # A Franka Emika Panda (7 joints, Franka's modified DH table, metres): the camera on its
-# flange looks down at one tilted landmark 0.4 m below. Joint control of a redundant arm: the
+# flange looks at one tilted landmark 0.4 m away. Joint control of a redundant arm: the
 # step is the minimum-norm one, and a secondary task in the null space of the estimated
-# Jacobian keeps the joints away from their limits (servo.joint_limits: avoid). The start has
-# joint 7 (the roll about the camera's axis) at 150 deg, near its limit of 166.
+# Jacobian keeps the joints away from their limits (servo.joint_limits: avoid). The target has
+# joint 3 (which the arm's self-motion turns) at 160 deg, 6 deg from its limit (166), and the
+# start at 164.
 name: panda
 seed: 0
 camera:
@@ -10,15 +11,15 @@ camera:
   focal_length: 800
 landmarks:
   - vertices: [[-0.04, -0.04], [0.048, -0.032], [0.036, 0.044], [-0.028, 0.036], [-0.044, 0.008]]
-    position: [0.4499, 0.0, 0.1657]
-    rotation: [30, 0, 0]
+    position: [-0.768, 0.2688, 0.4797]
+    rotation: [-85.17, -31.817, 90.277]
 robot:
   model: panda
   control: joint
 target:
-  joints: [0, -20, 0, -120, 0, 100, 45]
+  joints: [0, 30, 160, -140, 0, 180, 45]
 start:
-  joints: [6, -28, 8, -128, -6, 108, 150]
+  joints: [6, 24, 164, -146, -6, 172, 52]
 features: points
 servo:
   method: broyden

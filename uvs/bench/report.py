@@ -37,6 +37,8 @@ def write_csv(trials: list[Trial], path: Path) -> None:
     """One row per run; with --sweep one column per swept key, after appearance."""
     keys = list(dict.fromkeys(k for t in trials for k, _v in t.sweep))
     columns = list(COLUMNS[:2]) + keys + list(COLUMNS[2:])
+    if any(t.joints_at_limit >= 0 for t in trials):  # arms: joints at a limit at the end
+        columns.append("joints_at_limit")
     with open(path, "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=columns)
         writer.writeheader()

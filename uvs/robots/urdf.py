@@ -63,13 +63,13 @@ def from_urdf(path: str | Path, base_link: str, end_link: str) -> Chain:
     j = end.parentJoint
     while j != base.parentJoint:
         if j == 0:
-            raise UrdfError(f"end_link '{end_link}' is not carried by a joint chain from "
+            raise UrdfError(f"end_link: '{end_link}' is not carried by a joint chain from "
                             f"base_link '{base_link}'")
         path_ids.append(j)
         j = model.parents[j]
     path_ids.reverse()
     if not path_ids:
-        raise UrdfError(f"no joint moves '{end_link}' relative to '{base_link}'")
+        raise UrdfError(f"end_link: no joint moves '{end_link}' relative to '{base_link}'")
     if len(path_ids) > MAX_JOINTS:
         raise UrdfError(f"{len(path_ids)} joints from '{base_link}' to '{end_link}': at most "
                         f"{MAX_JOINTS}")

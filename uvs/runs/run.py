@@ -120,7 +120,8 @@ class Run:
                 measure=lambda: self.scene.measure(self.robot.cam2world),
                 actuate=self._actuate,
                 actuators=self.robot.actuators, config=spec.servo_config(),
-                calibrated_camera=calibrated, layout=spec.layout())
+                calibrated_camera=calibrated, layout=spec.layout(),
+                joints=self.robot.read_joints if isinstance(self.robot, Arm) else None)
         self.path_length = 0.0
         self.result: RunResult | None = None
 

@@ -37,3 +37,4 @@ class ServoConfig:
     noise_samples: int = 3  # measurements at rest at the start to estimate the noise floor
     settle_moves: int = 8  # averaging moves once |omega| is at the noise floor
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement
+    joint_limits: str = "avoid"  # avoid | off: a redundant arm's null-space limit avoidance

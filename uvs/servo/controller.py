@@ -30,8 +30,9 @@ class Controller(ServoLoop):
                  actuate: Callable[[np.ndarray], object],
                  actuators: Actuators, config: ServoConfig,
                  calibrated_camera: tuple[float, float, float] | None = None,
-                 layout: FeatureLayout | None = None):
-        super().__init__(measure, actuate, actuators, config, layout)
+                 layout: FeatureLayout | None = None,
+                 joints: Callable[[], np.ndarray] | None = None):
+        super().__init__(measure, actuate, actuators, config, layout, joints)
         fix = actuators.fixation_axes if config.fixation else None
         if config.fixation and fix is None:
             raise ValueError("fixation requested but the robot names no fixation axes")

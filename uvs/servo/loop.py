@@ -20,6 +20,7 @@ from uvs.servo import noise
 from uvs.servo.averaging import mean_of_frames
 from uvs.servo.config import ServoConfig
 from uvs.servo.limits import StepLimits
+from uvs.servo.redundancy import avoid_limits
 from uvs.servo.stopping import StallRule, Stop, check_end, limiting
 
 MoveGen = Generator[Move, None, Measurement]
@@ -32,8 +33,10 @@ class ServoLoop:
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object],
                  actuators: Actuators, config: ServoConfig,
-                 layout: FeatureLayout | None = None):
+                 layout: FeatureLayout | None = None,
+                 joints: Callable[[], np.ndarray] | None = None):
         self._measure, self._actuate = measure, actuate
+        self._joints = joints  # an arm's joint readings (what its controller reports)
         self.actuators, self.config = actuators, config
         self.layout = layout  # None: the affine layout of the first measurement
         self.limits = StepLimits(actuators, config)
@@ -211,7 +214,16 @@ class ServoLoop:
 
     def solve(self, jac: np.ndarray, damping: float | None = None) -> np.ndarray:
         """``-pinv(L) omega`` on the servoed rows, damped by ``damping`` (default: the
-        single-frame measured noise)."""
-        return noise.solve(jac[self.rows], self.last.omega[self.rows],
-                           self.perturbation[list(self.axes)],
+        single-frame measured noise); on a redundant arm with ``joint_limits: avoid`` plus
+        the motion away from nearby joint limits in the estimate's null space."""
+        scale = self.perturbation[list(self.axes)]
+        step = noise.solve(jac[self.rows], self.last.omega[self.rows], scale,
                            self.noise_norm if damping is None else damping)
+        limits = self.actuators.limits
+        if self.config.joint_limits == "avoid" and limits is not None \
+                and self._joints is not None:
+            axes = list(self.axes)
+            step = step + avoid_limits(jac[self.rows], scale, self._joints()[axes],
+                                       np.asarray(limits, float)[axes],
+                                       self.step_limit[axes], 6 - len(self.fixation_axes))
+        return step

@@ -201,6 +201,9 @@ class ServoSpec(Strict):
     fixation_mode: Literal["measured", "computed"] = "measured"
     fixation_tolerance: Annotated[float, Field(gt=0, le=1)] = 0.003
     lost_grace: Annotated[int, Field(ge=0, le=1000)] = 0
+    # a redundant arm under joint control: keep joints away from their limits in the null
+    # space of the estimated Jacobian (from the arm's joint readings and limits)
+    joint_limits: Literal["avoid", "off"] = "avoid"
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
@@ -400,7 +403,8 @@ class Spec(Strict):
             fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
-            noise_samples=s.noise_samples, settle_moves=s.settle_moves, frames=s.frames)
+            noise_samples=s.noise_samples, settle_moves=s.settle_moves, frames=s.frames,
+            joint_limits=s.joint_limits)
 
     def warnings(self) -> list[str]:
         """Problems that do not stop a run: affinely symmetric landmarks for contours."""
