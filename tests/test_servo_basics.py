@@ -69,8 +69,10 @@ SERVO_MODULES = sorted(
 def test_controller_sees_no_ground_truth():
     # Structural: built from a measurement and an actuation function only ...
     params = list(inspect.signature(Controller).parameters)
-    # (the layout says where each parameter sits in omega: no ground truth)
-    assert params == ["measure", "actuate", "actuators", "config", "calibrated_camera", "layout"]
+    # (the layout says where each parameter sits in omega: no ground truth; joints is an arm's
+    # own joint readings, which its controller reports)
+    assert params == ["measure", "actuate", "actuators", "config", "calibrated_camera", "layout",
+                      "joints"]
     # ... and its modules import nothing that knows the world.
     assert len(SERVO_MODULES) >= 14 and "uvs.servo.stopping" in SERVO_MODULES
     for module in SERVO_MODULES:

@@ -77,6 +77,7 @@ class LogData:
     target_points: list[np.ndarray] = field(default_factory=list)
     links: dict[int, np.ndarray] = field(default_factory=dict)  # move -> (L, 3) link origins
     joint_names: list[str] = field(default_factory=list)
+    joint_limits: np.ndarray | None = None  # (n, 2) low and high (inf: none)
     target_links: np.ndarray | None = None
     # the target view's region outlines, as /camera/annotations draws them (contour logs)
     target_outlines: list[np.ndarray] = field(default_factory=list)
@@ -275,4 +276,15 @@ class _Moves:
             if tl:
                 out.target_links = np.array(tl, float)
             out.joint_names = rec["/robot/joints"]["names"]
+            lim = rec["/robot/joints"].get("limits")
+            if lim:
+                arr = np.array([[np.nan if v is None else v for v in row] for row in lim], float)
+                arr[:, 0] = np.where(np.isnan(arr[:, 0]), -np.inf, arr[:, 0])
+                arr[:, 1] = np.where(np.isnan(arr[:, 1]), np.inf, arr[:, 1])
+                out.joint_limits = arr
+            end = rec["/robot/joints"].get("end_pose")
+            if end is not None:
+                move = dataclasses.replace(
+                    move, end2world=pose_matrix(end),
+                    target_end2world=pose_matrix(rec["/robot/joints"]["target_end_pose"]))
         return move

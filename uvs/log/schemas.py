@@ -54,7 +54,12 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     "uvs.Joints": obj({"timestamp": TIME, "move": INT, "names": {"type": "array",
                                                                     "items": STR},
                         "position": ARR, "target": ARR, "links": {"type": "array", "items": ARR},
-                        "target_links": {"type": "array", "items": ARR}, "clipped": STR}),
+                        "target_links": {"type": "array", "items": ARR}, "clipped": STR,
+                        # each joint's [low, high] limit (null: none), and eye-to-hand the end
+                        # link, which carries the landmarks, and its target
+                        "limits": {"type": "array", "items": {
+                            "type": "array", "items": {"type": ["number", "null"]}}},
+                        "end_pose": POSE, "target_end_pose": POSE}),
     # what the servo sees drawn over the camera image (a subset of Foxglove's published schema)
     "foxglove.ImageAnnotations": obj({
         "circles": {"type": "array", "items": obj({"timestamp": TIME, "position": POINT2,

@@ -66,7 +66,7 @@ class RunLog:
     def __init__(self, path: str | Path, spec_text: str, run_meta: dict[str, str],
                  method: str, actuator_names: tuple[str, ...], omega_labels: list[str],
                  joint_names: tuple[str, ...] = (), links=None, live=None,
-                 annotate: bool = True):
+                 annotate: bool = True, joint_limits: np.ndarray | None = None):
         self.path = Path(path)
         self.annotate = annotate  # /camera/annotations with every camera image
         self.live = live  # a uvs.log.live.LiveServer: every message goes there too, same bytes
@@ -74,6 +74,9 @@ class RunLog:
         self.method, self.names, self.labels = method, actuator_names, omega_labels
         # joint names and a function joints -> (L, 3) link origins, for robots with joints
         self.joint_names, self.links = joint_names, links
+        self.joint_limits = None if joint_limits is None else \
+            [[v if np.isfinite(v) else None for v in row]
+             for row in np.asarray(joint_limits).tolist()]
         self._channels: dict[str, int] = {}
         texts = {name: json.dumps(schema).encode() for name, schema in SCHEMAS.items()}
         schema_ids = {name: self._writer.register_schema(name, "jsonschema", text)
@@ -212,10 +215,16 @@ class RunLog:
             links = self.links(move.joints).tolist() if self.links else []
             target_links = self.links(move.target_joints).tolist() \
                 if self.links and move.target_joints is not None else []
-            self._json("/robot/joints", seq, ns, {
+            joints = {
                 "timestamp": ts, "move": seq, "names": list(self.joint_names),
                 "position": floats(move.joints), "target": floats(move.target_joints),
-                "links": links, "target_links": target_links, "clipped": move.robot_note})
+                "links": links, "target_links": target_links, "clipped": move.robot_note}
+            if self.joint_limits is not None:
+                joints["limits"] = self.joint_limits
+            if move.end2world is not None and move.target_end2world is not None:
+                joints["end_pose"] = pose_payload(move.end2world)
+                joints["target_end_pose"] = pose_payload(move.target_end2world)
+            self._json("/robot/joints", seq, ns, joints)
             if move.robot_note:
                 self.log("warning", f"move {seq}: {move.robot_note}", seq)
         self._since_flush += 1

@@ -137,6 +137,10 @@ def errors(data: LogData, out: Path, fmt: str = "png") -> Path:
     rows = [(m.move, position_error(m.cam2world, m.target2world),
              rotation_angle_deg(m.cam2world, m.target2world)) for m in data.moves
             if m.cam2world is not None and m.target2world is not None]
+    # eye-to-hand: the end link, which carries the landmarks, against its target
+    rows += [(m.move, position_error(m.end2world, m.target_end2world),
+              rotation_angle_deg(m.end2world, m.target_end2world)) for m in data.moves
+             if m.end2world is not None and m.target_end2world is not None]
     fig, (top, bottom) = plt.subplots(2, 1, figsize=FIGSIZE, sharex=True)
     if rows:
         arr = np.array(rows)
@@ -252,10 +256,35 @@ def joint_errors(data: LogData, out: Path, fmt: str = "png") -> Path:
     return _save(fig, out, "joint_errors", fmt, _note(data))
 
 
+def joint_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
+    """Each joint's value against moves between its limits (dashed), one panel a joint."""
+    sel = [m for m in data.moves if m.joints is not None]
+    n = len(sel[0].joints) if sel else 1
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    values = np.array([m.joints for m in sel]) if sel else np.zeros((0, n))
+    for i, ax in enumerate(axes.ravel()):
+        if i >= n:
+            ax.axis("off")
+            continue
+        ax.plot([m.move for m in sel], values[:, i], lw=1)
+        if data.joint_limits is not None:
+            for v in data.joint_limits[i]:
+                if np.isfinite(v):
+                    ax.axhline(v, color="r", ls="--", lw=0.8)
+        name = data.joint_names[i] if i < len(data.joint_names) else f"joint {i + 1}"
+        ax.set_title(name, fontsize=8)
+        ax.tick_params(labelsize=7)
+    fig.suptitle("joints against their limits (dashed)")
+    fig.supxlabel("move")
+    return _save(fig, out, "joint_limits", fmt, _note(data))
+
+
 def replay_figures(data: LogData, out: Path, fmt: str = "png") -> list[Path]:
     figures = [trajectory, errors, omega, contours, step_limits]
     if any(m.joints is not None for m in data.moves):
-        figures.append(joint_errors)
+        figures += [joint_errors, joint_limits]
     return [f(data, out, fmt) for f in figures]
 
 

@@ -93,7 +93,8 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
         joint_names = run.robot.chain.names
         links = run.robot.link_points  # joint origins, end link and camera: a stick drawing
     log = RunLog(path, spec_text, meta, spec.servo.method, run.robot.actuators.names,
-                 spec.layout().labels(), joint_names, links, live, spec.log.annotations)
+                 spec.layout().labels(), joint_names, links, live, spec.log.annotations,
+                 run.robot.limits if isinstance(run.robot, Arm) else None)
     result: RunResult | None = None
     try:
         scene = run.scene
