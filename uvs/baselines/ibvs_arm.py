@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from uvs.geometry import invert
 from uvs.robots.arm import Arm
 
 
@@ -24,8 +25,9 @@ def end_twist(arm: Arm, camera_twist: np.ndarray) -> np.ndarray:
     cam = arm.cam2world
     base = arm.base2world
     r = base[:3, :3].T @ cam[:3, :3]  # camera axes in the base frame
-    c = (np.linalg.inv(base) @ cam)[:3, 3]
-    p = arm.chain.forward(arm.joints)[:3, 3]
+    to_base = invert(base)
+    c = (to_base @ cam)[:3, 3]
+    p = (to_base @ arm.end2world)[:3, 3]  # the end link where the arm is (computed on moving)
     v, w = r @ camera_twist[:3], r @ np.radians(camera_twist[3:])
     sign = -1.0 if arm.camera == "fixed" else 1.0
     return sign * np.concatenate([v + np.cross(w, p - c), w])

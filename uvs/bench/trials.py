@@ -15,10 +15,10 @@ import numpy as np
 from uvs.baselines.ibvs import Gain
 from uvs.bench.intervals import median_interval, wilson
 from uvs.errors import UvsError
-from uvs.geometry import euler_to_matrix, look_at, position_error, rotation_angle_deg, transform
+from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.runs.run import Run, run_spec
 from uvs.spec.schema import Spec
-from uvs.world.landmarks import Landmark
+from uvs.world.landmarks import carry
 from uvs.world.visibility import unseen
 
 METHODS = ("perturbation", "calibration", "broyden", "ibvs")
@@ -68,15 +68,8 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
     target = spec.cam2world("target")[:3, 3]
     intr = spec.intrinsics()
     sides = [lm.side(spec.cam2world("target")) for lm in landmarks]
-    out: list[np.ndarray] = []
-    draws = 0
-    while len(out) < count:
-        draws += 1
-        if draws > MAX_DRAWS * (len(out) + 1):
-            raise UvsError(f"bench.start_region: {draws - 1} draws gave {len(out)} valid start "
-                           f"poses of {count} (each needs every landmark in front of the camera"
-                           f"{', in the image' if spec.camera.field_of_view == 'bounded' else ''}"
-                           f" and seen from the target's side); enlarge aim or move the region")
+
+    def propose() -> np.ndarray | None:
         if region.kind == "shell" and box is None:
             d = gen.normal(size=3)
             pos = target + d / np.linalg.norm(d) * gen.uniform(*region.radius)
@@ -85,14 +78,35 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
             pos = target + gen.uniform(-half, half, 3)
         aim_at = centre + gen.uniform(-aim, aim, 3)
         if np.linalg.norm(aim_at - pos) < 1e-6:
-            continue
+            return None
         pose = look_at(pos, aim_at)
         angle = np.radians(gen.uniform(-roll, roll))
         c, s = np.cos(angle), np.sin(angle)
         pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
         if unseen(landmarks, pose, intr, spec.camera.field_of_view == "bounded", sides):
-            continue
-        out.append(pose)
+            return None
+        return pose
+
+    bounded = ", in the image" if spec.camera.field_of_view == "bounded" else ""
+    return _draw(count, propose, lambda draws, valid: (
+        f"bench.start_region: {draws} draws gave {valid} valid start poses of {count} (each "
+        f"needs every landmark in front of the camera{bounded} and seen from the target's "
+        f"side); enlarge aim or move the region"))
+
+
+def _draw(count: int, propose: Callable[[], np.ndarray | None],
+          empty: Callable[[int, int], str]) -> list[np.ndarray]:
+    """``count`` accepted proposals (``propose`` returns None for a rejected draw); after
+    ``MAX_DRAWS`` draws per valid one, :class:`UvsError` with ``empty(draws, valid)``."""
+    out: list[np.ndarray] = []
+    draws = 0
+    while len(out) < count:
+        draws += 1
+        if draws > MAX_DRAWS * (len(out) + 1):
+            raise UvsError(empty(draws - 1, len(out)))
+        item = propose()
+        if item is not None:
+            out.append(item)
     return out
 
 
@@ -114,27 +128,21 @@ def random_joint_starts(spec: Spec, count: int, rng: int | None = 0) -> list[np.
     fixed = spec.fixed_camera()
     target_landmarks = spec.landmark_objects("target")
     sides = [lm.side(spec.cam2world("target")) for lm in target_landmarks]
-    carried = [(i, transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float)))
-               for i, lm in enumerate(spec.landmarks) if lm.frame == "end"]
-    out: list[np.ndarray] = []
-    draws = 0
-    while len(out) < count:
-        draws += 1
-        if draws > MAX_DRAWS * (len(out) + 1):
-            raise UvsError(f"bench.start_region: {draws - 1} draws gave {len(out)} valid start "
-                           f"configurations of {count}; narrow joint_half_width")
+    carried = spec.carried_planes()
+
+    def propose() -> np.ndarray | None:
         q = target + gen.uniform(-half, half)
         if np.any(q < lo) or np.any(q > hi):
-            continue
+            return None
         end = chain.forward(q)
         pose = fixed if fixed is not None else end @ end2camera
-        landmarks = list(target_landmarks)
-        for i, plane2end in carried:
-            landmarks[i] = Landmark(landmarks[i].vertices, end @ plane2end)
-        if unseen(landmarks, pose, intr, bounded, sides):
-            continue
-        out.append(q)
-    return out
+        if unseen(carry(target_landmarks, carried, end), pose, intr, bounded, sides):
+            return None
+        return q
+
+    return _draw(count, propose, lambda draws, valid: (
+        f"bench.start_region: {draws} draws gave {valid} valid start configurations of "
+        f"{count}; narrow joint_half_width"))
 
 
 @dataclass(frozen=True)
@@ -241,10 +249,9 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
     else:
         run = Run(with_method(spec, job.method, **servo), render=False, start2world=start,
                   pixel_noise=job.noise, stream=job.start)
-        for move in run.moves():
-            assert move.cam2world is not None and move.target2world is not None
-            errors.append((position_error(move.cam2world, move.target2world),
-                           rotation_angle_deg(move.cam2world, move.target2world)))
+        for _move in run.moves():
+            errors.append((position_error(run.pose(), run.target2world),
+                           rotation_angle_deg(run.pose(), run.target2world)))
         assert run.result is not None
         result = run.result
     tail = np.array(errors[-b.steady_moves:]) if errors else np.full((1, 2), np.nan)

@@ -63,13 +63,13 @@ class EndPose:
         rates = chain.rates()
         err = np.inf
         for _ in range(self.ITERATIONS):
-            now = chain.forward(q)
+            now, jac = chain.pose_and_jacobian(q)
             e = np.concatenate([want_p - now[:3, 3],
                                 Rotation.from_matrix(want_r @ now[:3, :3].T).as_rotvec()])
             err = float(np.linalg.norm(e[:3]) / reach + np.linalg.norm(e[3:]))
             if err < 1e-12:
                 break
-            step = np.linalg.lstsq(chain.jacobian(q), e, rcond=None)[0] / rates
+            step = np.linalg.lstsq(jac, e, rcond=None)[0] / rates
             q = np.clip(q + step, lo, hi)
         note = "" if err < 1e-9 else \
             f"out of reach or at a limit: the end link stops {err:.2g} from the command"

@@ -96,17 +96,20 @@ class Chain:
         velocity) / d(joint rate), ``point`` (base frame) by default the end link's origin.
         Revolute column ``[a x (p - o), a]``, prismatic ``[a, 0]``, with ``a`` the joint's
         axis and ``o`` its origin in the base frame."""
+        return self.pose_and_jacobian(q, point)[1]
+
+    def pose_and_jacobian(self, q: Sequence[float], point: np.ndarray | None = None) \
+            -> tuple[np.ndarray, np.ndarray]:
+        """``end2base`` and :meth:`jacobian` from one pass along the chain."""
         frames = self.frames(q)
         tip = frames[-1][:3, 3] if point is None else np.asarray(point, float)
+        axes = np.array([f[:3, :3] @ j.axis for j, f in zip(self.joints, frames, strict=False)])
+        origins = np.array([f[:3, 3] for f in frames[:-1]])
+        revolute = np.array([j.kind == "revolute" for j in self.joints])
         cols = np.zeros((6, self.count))
-        for i, (joint, f) in enumerate(zip(self.joints, frames, strict=False)):
-            a = f[:3, :3] @ joint.axis
-            if joint.kind == "revolute":
-                cols[:3, i] = np.cross(a, tip - f[:3, 3])
-                cols[3:, i] = a
-            else:
-                cols[:3, i] = a
-        return cols
+        cols[:3] = np.where(revolute[:, None], np.cross(axes, tip - origins), axes).T
+        cols[3:] = np.where(revolute[:, None], axes, 0.0).T
+        return frames[-1], cols
 
     def rates(self) -> np.ndarray:
         """Per joint, the factor from the spec's unit to the Jacobian's (deg -> rad)."""

@@ -18,7 +18,7 @@ from uvs.robots.free_flyer import FreeFlyer
 from uvs.servo import Controller
 from uvs.spec.robot import build_arm
 from uvs.spec.schema import Spec
-from uvs.world.landmarks import Landmark
+from uvs.world.landmarks import carry
 from uvs.world.render import render_view
 from uvs.world.scene_render import Look
 from uvs.world.sim import Scene
@@ -91,8 +91,7 @@ class Run:
                                    else start2world, mount_matrix(spec))
         self.actuation = actuation_of(spec, self.robot.actuators.count, self.streams.actuation)
         # eye-to-hand: the servoed pose is the end link's, which carries the landmarks
-        self.carried = [(i, transform(euler_to_matrix(lm.rotation), np.asarray(lm.position)))
-                        for i, lm in enumerate(spec.landmarks) if lm.frame == "end"]
+        self.carried = spec.carried_planes()
         if self.carried:
             end = spec.end2world("target")
             assert end is not None
@@ -145,10 +144,7 @@ class Run:
         if not self.carried:
             return
         assert isinstance(self.robot, Arm)
-        landmarks = list(self.scene.landmarks)
-        for i, plane2end in self.carried:
-            landmarks[i] = Landmark(landmarks[i].vertices, self.robot.end2world @ plane2end)
-        self.scene.landmarks = landmarks
+        self.scene.landmarks = carry(self.scene.landmarks, self.carried, self.robot.end2world)
 
     def _actuate(self, command: np.ndarray) -> object:
         """The robot moves; with a moving target the landmarks (and the target pose, which is

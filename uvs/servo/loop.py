@@ -37,6 +37,8 @@ class ServoLoop:
                  joints: Callable[[], np.ndarray] | None = None):
         self._measure, self._actuate = measure, actuate
         self._joints = joints  # an arm's joint readings (what its controller reports)
+        self.joint_limits = None if actuators.limits is None \
+            else np.asarray(actuators.limits, float)
         self.actuators, self.config = actuators, config
         self.layout = layout  # None: the affine layout of the first measurement
         self.limits = StepLimits(actuators, config)
@@ -219,11 +221,11 @@ class ServoLoop:
         scale = self.perturbation[list(self.axes)]
         step = noise.solve(jac[self.rows], self.last.omega[self.rows], scale,
                            self.noise_norm if damping is None else damping)
-        limits = self.actuators.limits
+        limits = self.joint_limits
         if self.config.joint_limits == "avoid" and limits is not None \
                 and self._joints is not None:
             axes = list(self.axes)
             step = step + avoid_limits(jac[self.rows], scale, self._joints()[axes],
-                                       np.asarray(limits, float)[axes],
+                                       limits[axes],
                                        self.step_limit[axes], 6 - len(self.fixation_axes))
         return step

@@ -94,12 +94,19 @@ class RobotSpec(Strict):
             raise ValueError("mount_rotation: for the free flyer (the arm's camera is placed "
                              "by camera_mount)")
         count = self.actuator_count()
+        wrong = None if count is None else self.actuation_mismatch(count)
+        if wrong:
+            raise ValueError(f"actuation.{wrong[0]}: {wrong[1]}")
+        return self
+
+    def actuation_mismatch(self, count: int) -> tuple[str, str] | None:
+        """(key, problem) where ``robot.actuation`` does not give one value per actuator."""
         for key in ("scale_error", "backlash"):
             values = getattr(self.actuation, key)
-            if count is not None and values is not None and len(values) != count:
-                raise ValueError(f"actuation.{key}: one value per actuator ({count} for "
-                                 f"{self.model}), got {len(values)}")
-        return self
+            if values is not None and len(values) != count:
+                return key, (f"one value per actuator ({count} for {self.model}), got "
+                             f"{len(values)}")
+        return None
 
     def actuator_count(self) -> int | None:
         """Actuators the controller drives (None: a URDF's, known once it is read)."""

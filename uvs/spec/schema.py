@@ -81,6 +81,10 @@ class LandmarkSpec(Strict):
             raise ValueError("give exactly one of vertices or preset")
         return self
 
+    def plane(self) -> np.ndarray:
+        """``plane2world``, or ``plane2end`` for a landmark on the end link."""
+        return transform(euler_to_matrix(self.rotation), np.asarray(self.position, float))
+
     def polygon(self) -> np.ndarray:
         if self.preset is not None:
             return preset_vertices(self.preset, self.size)
@@ -373,12 +377,16 @@ class Spec(Strict):
             else None
         out = []
         for lm in self.landmarks:
-            plane = transform(euler_to_matrix(lm.rotation), np.asarray(lm.position, float))
+            plane = lm.plane()
             if lm.frame == "end":
                 assert end is not None
                 plane = end @ plane
             out.append(Landmark(lm.polygon(), plane))
         return out
+
+    def carried_planes(self) -> list[tuple[int, np.ndarray]]:
+        """(index, ``plane2end``) of each landmark on the end link (eye-to-hand)."""
+        return [(i, lm.plane()) for i, lm in enumerate(self.landmarks) if lm.frame == "end"]
 
     def layout(self) -> FeatureLayout:
         """Where each landmark's appearance parameters sit in omega."""
@@ -554,12 +562,9 @@ def _with_urdf(spec: Spec, path: str) -> Spec:
                    "robot.urdf")
         raise SpecError(path, key, msg.removeprefix(key.removeprefix("robot.") + ": ")) from None
     assert chain is not None
-    count = robot.actuator_count() or chain.count
-    for key in ("scale_error", "backlash"):
-        values = getattr(robot.actuation, key)
-        if values is not None and len(values) != count:
-            raise SpecError(path, f"robot.actuation.{key}", f"one value per actuator ({count} "
-                            f"for this URDF's chain), got {len(values)}")
+    wrong = robot.actuation_mismatch(robot.actuator_count() or chain.count)
+    if wrong:
+        raise SpecError(path, f"robot.actuation.{wrong[0]}", wrong[1])
     return spec.model_copy(update={"robot": robot})
 
 

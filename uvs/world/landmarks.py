@@ -67,3 +67,13 @@ def preset_vertices(name: str, size: float) -> np.ndarray:
     cy = ((y + np.roll(y, -1)) * cross).sum() / (6.0 * area)
     v = v - [cx, cy]
     return v * (size / float(np.ptp(v, axis=0).max()))
+
+
+def carry(landmarks: list[Landmark], carried: list[tuple[int, np.ndarray]],
+          end2world: np.ndarray) -> list[Landmark]:
+    """``landmarks`` with those on an arm's end link (index, ``plane2end``) placed where the
+    end link is (eye-to-hand)."""
+    out = list(landmarks)
+    for i, plane2end in carried:
+        out[i] = Landmark(out[i].vertices, end2world @ plane2end)
+    return out
