@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -39,14 +40,6 @@ class Joint:
     axis: np.ndarray  # (3,) unit vector in this joint's frame
     limits: tuple[float, float]  # degrees (revolute) or length units (prismatic)
 
-    def motion(self, q: float) -> np.ndarray:
-        """(4, 4) motion of the joint at ``q`` (degrees or length units)."""
-        out = np.eye(4)
-        if self.kind == "revolute":
-            out[:3, :3] = rotation_about(self.axis, np.radians(q))
-        else:
-            out[:3, 3] = self.axis * q
-        return out
 
 
 @dataclass(frozen=True)
@@ -73,23 +66,23 @@ class Chain:
     def kinds(self) -> tuple[str, ...]:
         return tuple(j.kind for j in self.joints)
 
-    def frames(self, q: Sequence[float]) -> list[np.ndarray]:
-        """``frame2base`` of each joint (placed, before its own motion), then of the end link."""
+    @cached_property
+    def _engine(self) -> _Engine:
+        return _Engine(self)
+
+    def _values(self, q: Sequence[float]) -> np.ndarray:
         q = np.asarray(q, float)
         if q.shape != (self.count,):
             raise ValueError(f"{self.count} joint values expected, got {q.shape}")
-        out = []
-        here = np.eye(4)
-        for joint, value in zip(self.joints, q, strict=True):
-            here = here @ joint.placement
-            out.append(here)
-            here = here @ joint.motion(float(value))
-        out.append(here @ self.tool)
-        return out
+        return q * self.rates()
+
+    def frames(self, q: Sequence[float]) -> list[np.ndarray]:
+        """``frame2base`` of each joint (placed, before its own motion), then of the end link."""
+        return self._engine.frames(self._values(q))
 
     def forward(self, q: Sequence[float]) -> np.ndarray:
         """``end2base``: the end link's pose at joint values ``q``."""
-        return self.frames(q)[-1]
+        return self._engine.forward(self._values(q))
 
     def jacobian(self, q: Sequence[float], point: np.ndarray | None = None) -> np.ndarray:
         """(6, n) geometric Jacobian in the base frame: d(velocity of ``point``, angular
@@ -101,19 +94,66 @@ class Chain:
     def pose_and_jacobian(self, q: Sequence[float], point: np.ndarray | None = None) \
             -> tuple[np.ndarray, np.ndarray]:
         """``end2base`` and :meth:`jacobian` from one pass along the chain."""
-        frames = self.frames(q)
-        tip = frames[-1][:3, 3] if point is None else np.asarray(point, float)
-        axes = np.array([f[:3, :3] @ j.axis for j, f in zip(self.joints, frames, strict=False)])
-        origins = np.array([f[:3, 3] for f in frames[:-1]])
-        revolute = np.array([j.kind == "revolute" for j in self.joints])
-        cols = np.zeros((6, self.count))
-        cols[:3] = np.where(revolute[:, None], np.cross(axes, tip - origins), axes).T
-        cols[3:] = np.where(revolute[:, None], axes, 0.0).T
-        return frames[-1], cols
+        end, jac = self._engine.pose_and_jacobian(self._values(q))
+        if point is not None:  # the velocity of another point: v + w x (point - end origin)
+            jac[:3] += np.cross(jac[3:].T, np.asarray(point, float) - end[:3, 3]).T
+        return end, jac
 
     def rates(self) -> np.ndarray:
         """Per joint, the factor from the spec's unit to the Jacobian's (deg -> rad)."""
         return np.array([np.pi / 180 if j.kind == "revolute" else 1.0 for j in self.joints])
+
+
+class _Engine:
+    """The chain as a Pinocchio model: its forward kinematics and frame Jacobian (2-3 us a
+    call on a UR5 against 200-500 us for the same chain in numpy, benchmarks/
+    kinematics_cost.py). Built from the chain's own placements and axes."""
+
+    AXES = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}
+
+    def __init__(self, chain: Chain):
+        import pinocchio as pin
+
+        self.pin = pin
+        model = pin.Model()
+        parent = 0
+        self.parents = []
+        for joint in chain.joints:
+            aligned = self.AXES.get(tuple(float(v) for v in joint.axis))
+            prefix = "R" if joint.kind == "revolute" else "P"
+            if aligned is not None:
+                jm = getattr(pin, f"JointModel{prefix}{aligned}")()
+            elif joint.kind == "revolute":
+                jm = pin.JointModelRevoluteUnaligned(np.asarray(joint.axis, float))
+            else:
+                jm = pin.JointModelPrismaticUnaligned(np.asarray(joint.axis, float))
+            self.parents.append(parent)
+            parent = model.addJoint(parent, jm, _se3(pin, joint.placement), joint.name)
+        self.end = model.addFrame(pin.Frame("end", parent, _se3(pin, chain.tool),
+                                            pin.FrameType.OP_FRAME))
+        self.placements = [j.placement for j in chain.joints]
+        self.model, self.data = model, model.createData()
+
+    def forward(self, q: np.ndarray) -> np.ndarray:
+        pin = self.pin
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.end).homogeneous.copy()
+
+    def frames(self, q: np.ndarray) -> list[np.ndarray]:
+        end = self.forward(q)
+        oMi = self.data.oMi
+        return [oMi[p].homogeneous @ m for p, m in zip(self.parents, self.placements,
+                                                       strict=True)] + [end]
+
+    def pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pin = self.pin
+        jac = pin.computeFrameJacobian(self.model, self.data, q, self.end,
+                                       pin.LOCAL_WORLD_ALIGNED)
+        return self.data.oMf[self.end].homogeneous.copy(), np.array(jac)
+
+
+def _se3(pin, matrix: np.ndarray):
+    return pin.SE3(np.asarray(matrix[:3, :3], float), np.asarray(matrix[:3, 3], float))
 
 
 def _rx(deg: float) -> np.ndarray:
