@@ -75,7 +75,8 @@ def main() -> None:
           f"x {args.calls} calls")
     print("| kinematics | forward | Jacobian |")
     print("| --- | --- | --- |")
-    print(f"| uvs chain (evaluated by Pinocchio) | {per_call(chain.forward, deg, args.repeats):.1f} | "
+    print(f"| uvs chain (evaluated by Pinocchio) | "
+          f"{per_call(chain.forward, deg, args.repeats):.1f} | "
           f"{per_call(chain.jacobian, deg, args.repeats):.1f} |")
     print(f"| Pinocchio {pin.__version__} | {per_call(pin_fk, rad, args.repeats):.1f} | "
           f"{per_call(pin_jac, rad, args.repeats):.1f} |")

@@ -208,11 +208,11 @@ def run_job(job: Job) -> Trial:
     """Run one bench job (any executor calls this)."""
     spec = Spec.model_validate_json(job.spec_json)
     start = np.array(job.start2world)
-    joints = {"start_joints": np.array(job.start_joints)} if job.start_joints else {}
+    joints = np.array(job.start_joints) if job.start_joints else None  # an arm's start
     if job.moving:
         return _moving(spec, job, start)
     if job.method == "ibvs":
-        result = run_baseline(spec, start, job.noise, stream=job.start, **joints)
+        result = run_baseline(spec, start, job.noise, stream=job.start, start_joints=joints)
     elif job.log_dir:
         from pathlib import Path
 
@@ -224,10 +224,10 @@ def run_job(job: Job) -> Trial:
                                     f"{job.start:03d}.mcap")
         result = logged_run(with_method(spec, job.method), spec.model_dump_json(), path,
                             start2world=start, pixel_noise=job.noise, stream=job.start,
-                            **joints)
+                            start_joints=joints)
     else:
         result = run_spec(with_method(spec, job.method), start2world=start,
-                          pixel_noise=job.noise, stream=job.start, **joints)
+                          pixel_noise=job.noise, stream=job.start, start_joints=joints)
     return Trial(job.method, job.noise, job.start, result.outcome.status,
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error,

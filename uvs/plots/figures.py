@@ -259,7 +259,8 @@ def joint_errors(data: LogData, out: Path, fmt: str = "png") -> Path:
 def joint_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
     """Each joint's value against moves between its limits (dashed), one panel a joint."""
     sel = [m for m in data.moves if m.joints is not None]
-    n = len(sel[0].joints) if sel else 1
+    first = sel[0].joints if sel else None
+    n = 1 if first is None else len(first)
     cols = min(n, 4)
     rows = -(-n // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)

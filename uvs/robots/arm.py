@@ -49,8 +49,8 @@ class EndPose:
     rotation vector (degrees) about the end link's origin; solved by Gauss-Newton on the
     chain's Jacobian from the current joints (for a redundant arm: the nearest solution)."""
 
-    names = ("x", "y", "z", "rx", "ry", "rz")
-    kinds = ("translation",) * 3 + ("rotation",) * 3
+    names: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
+    kinds: tuple[str, ...] = ("translation",) * 3 + ("rotation",) * 3
     ITERATIONS = 40
 
     def solve(self, arm: Arm, command: np.ndarray) -> tuple[np.ndarray, str]:

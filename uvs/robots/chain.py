@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 KINDS = ("revolute", "prismatic")
 MAX_JOINTS = 16
@@ -70,28 +71,28 @@ class Chain:
     def _engine(self) -> _Engine:
         return _Engine(self)
 
-    def _values(self, q: Sequence[float]) -> np.ndarray:
-        q = np.asarray(q, float)
-        if q.shape != (self.count,):
-            raise ValueError(f"{self.count} joint values expected, got {q.shape}")
-        return q * self.rates()
+    def _values(self, q: ArrayLike) -> np.ndarray:
+        values = np.asarray(q, float)
+        if values.shape != (self.count,):
+            raise ValueError(f"{self.count} joint values expected, got {values.shape}")
+        return values * self.rates()
 
-    def frames(self, q: Sequence[float]) -> list[np.ndarray]:
+    def frames(self, q: ArrayLike) -> list[np.ndarray]:
         """``frame2base`` of each joint (placed, before its own motion), then of the end link."""
         return self._engine.frames(self._values(q))
 
-    def forward(self, q: Sequence[float]) -> np.ndarray:
+    def forward(self, q: ArrayLike) -> np.ndarray:
         """``end2base``: the end link's pose at joint values ``q``."""
         return self._engine.forward(self._values(q))
 
-    def jacobian(self, q: Sequence[float], point: np.ndarray | None = None) -> np.ndarray:
+    def jacobian(self, q: ArrayLike, point: np.ndarray | None = None) -> np.ndarray:
         """(6, n) geometric Jacobian in the base frame: d(velocity of ``point``, angular
         velocity) / d(joint rate), ``point`` (base frame) by default the end link's origin.
         Revolute column ``[a x (p - o), a]``, prismatic ``[a, 0]``, with ``a`` the joint's
         axis and ``o`` its origin in the base frame."""
         return self.pose_and_jacobian(q, point)[1]
 
-    def pose_and_jacobian(self, q: Sequence[float], point: np.ndarray | None = None) \
+    def pose_and_jacobian(self, q: ArrayLike, point: np.ndarray | None = None) \
             -> tuple[np.ndarray, np.ndarray]:
         """``end2base`` and :meth:`jacobian` from one pass along the chain."""
         end, jac = self._engine.pose_and_jacobian(self._values(q))
@@ -109,7 +110,8 @@ class _Engine:
     call on a UR5 against 200-500 us for the same chain in numpy, benchmarks/
     kinematics_cost.py). Built from the chain's own placements and axes."""
 
-    AXES = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y", (0.0, 0.0, 1.0): "Z"}
+    AXES: dict[tuple[float, ...], str] = {(1.0, 0.0, 0.0): "X", (0.0, 1.0, 0.0): "Y",
+                                          (0.0, 0.0, 1.0): "Z"}
 
     def __init__(self, chain: Chain):
         import pinocchio as pin

@@ -94,8 +94,8 @@ class Tool:
     the base frame, solved in closed form (:func:`inverse`); out of reach, the largest
     reachable part of the command."""
 
-    names = CARTESIAN_NAMES
-    kinds = ("translation",) * 3 + ("rotation",) * 2
+    names: tuple[str, ...] = CARTESIAN_NAMES
+    kinds: tuple[str, ...] = ("translation",) * 3 + ("rotation",) * 2
 
     def solve(self, arm: Arm, command: np.ndarray) -> tuple[np.ndarray, str]:
         here = tool_coordinates(forward(arm.joints))
