@@ -7,7 +7,7 @@ from uvs.bench.trials import with_method
 from uvs.records import Actuators, Measurement
 from uvs.runs.run import Run, run_spec
 from uvs.servo import Controller, ServoConfig
-from uvs.spec.schema import load_spec
+from uvs.spec.schema import load_spec, with_appearance
 
 # method -> most moves allowed (measured: 35/195/14 on fig3a, 33/111/22 on fig3b)
 BUDGET = {"calibration": 60, "perturbation": 400, "broyden": 40}
@@ -79,6 +79,48 @@ def test_perturbation_column_matches_finite_differences():
     delta = plus.command[0] - ref_move.command[0]
     naive = ((plus.omega - ref_move.omega) - (ref_move.omega - moves[8].omega)) / delta
     assert np.abs(naive - ref).max() > 0.1 * np.abs(ref).max()
+
+
+def test_perturbation_reference_moves_refine_the_estimate_along_the_trajectory():
+    """After each reference move the estimate reproduces the change seen along the speeds it
+    moved at (a secant correction), so columns do not grow as old as a cycle."""
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(6, 3))
+    q = rng.normal(size=(6, 3, 3)) * 0.2
+    state = {"x": np.array([0.5, -0.3, 0.2])}
+
+    def f(x):
+        return a @ x + np.einsum("ijk,j,k->i", q, x, x)
+
+    acts = Actuators(names=("a", "b", "c"), kinds=("translation",) * 3)
+    cfg = ServoConfig(method="perturbation", perturbation_translation=1e-3, step_translation=0.05,
+                      initial_motion="none", max_moves=30)
+    c = Controller(lambda: Measurement(f(state["x"])),
+                   lambda cmd: state.__setitem__("x", state["x"] + cmd), acts, cfg)
+    moves = list(c.run())
+    refs = [i for i, m in enumerate(moves) if m.note == "reference" and np.any(m.command)]
+    assert len(refs) >= 5
+    for i in refs:
+        m, before = moves[i], moves[i - 1]
+        assert m.updated_column == -1
+        np.testing.assert_allclose(m.jacobian @ m.command, m.omega - before.omega,
+                                   atol=1e-12 * np.abs(m.omega).max())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["rvc3", "visp-4pts"])
+def test_perturbation_converges_on_the_peer_scenes(experiments, name):
+    """The paper's method from each peer scene's own start to 1e-8 (with projective
+    appearance, which removes the single square's ambiguity): on rvc3 it used to drive past
+    the landmark (lost at move 61), on visp-4pts to creep along the valley of two nearly
+    parallel columns (|omega| 6e-5 after 1,000 moves)."""
+    spec, _ = load_spec(experiments / f"{name}.yaml")
+    spec = with_method(with_appearance(spec, "projective"), "perturbation", tolerance=1e-8)
+    result = run_spec(spec)
+    assert result.outcome.status == "converged", result.summary()
+    assert result.outcome.moves <= 450
+    assert result.position_error < 1e-6 * result.start_distance
+    assert result.orientation_error < 1e-3
 
 
 def test_divergence_ends_with_a_reason():

@@ -7,8 +7,10 @@ from collections.abc import Generator, Iterator
 import numpy as np
 
 from uvs.records import Measurement, Move
+from uvs.servo.estimate import secant_correction
 from uvs.servo.fixation import Fixation
-from uvs.servo.loop import ServoLoop
+from uvs.servo.loop import ServoLoop, Update
+from uvs.servo.noise import NOISE_MARGIN
 from uvs.servo.sweep import perturbation_size
 
 INITIAL_SPEED = 0.25  # initial speed along the optical axis, as a fraction of its step limit
@@ -45,15 +47,26 @@ def perturbation(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     quadratically through the three on-trajectory points (t = 0, 1, 3) and compared with what
     was seen there. The minus move returns to the trajectory, so perturbations add no drift.
 
-    Speeds are updated per axis (Gauss-Seidel): the speed of an axis is the least-squares
-    solution, along that axis alone, of "the appearance predicted after one cycle (H moves) at
-    the other axes' speeds is the target". Spreading the move over the H moves until the axis
-    is re-estimated is what keeps it from overshooting (a speed set to the whole required move
-    and repeated on every move overshoots by H times). After each axis' three moves every axis
-    with an estimate is swept once more with the latest omega: updating only the estimated
-    axis left a lag that made the camera oscillate about the target (measured on fig3a when
-    the sweep was added, about five times fewer moves with it; the bench's current figures
-    are in the README). Perturbations shrink with the remaining error so that the camera can
+    Speeds: until every axis has an estimate, per axis (Gauss-Seidel): the speed of an axis is
+    the least-squares solution, along that axis alone, of "the appearance predicted after one
+    cycle (H moves) at the other axes' speeds is the target". Spreading the move over the H
+    moves until the axis is re-estimated is what keeps it from overshooting (a speed set to the
+    whole required move and repeated on every move overshoots by H times). After each axis'
+    three moves every axis with an estimate is swept once more with the latest omega. Once
+    every axis has one, the speeds are the least-squares solution over all axes at once
+    (``-pinv(L) omega / H``): per-axis sweeps over columns as nearly parallel as a single
+    landmark's x translation and y rotation took hundreds of moves to leave the valley
+    between them (visp-4pts at 1e-8: still 6e-5 after 1,000 moves; with the joint solution
+    converged in 333).
+
+    Between perturbations, each reference move also refines the estimate along the speeds it
+    moved at (the comparison of measured and predicted change the paper mentions, with its
+    reference [11]): a secant correction of the estimated columns along ``v``. Without it
+    the columns are as old as a cycle (3k moves), and a camera approaching a landmark from
+    far away (the RVC3 start, 6 units from the landmark, target 1 unit in front of it) kept
+    the far-away columns of div, 36 times too small at the target, and drove past the
+    landmark at full speed: lost at move 61 behind the camera. With it, rvc3 converges at
+    1e-3 and 1e-8. Perturbations shrink with the remaining error so that the camera can
     settle.
     """
     velocity = yield from initial_motion(c)
@@ -68,10 +81,10 @@ def perturbation(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         for col, j in enumerate(c.axes):
             yield from fix.fixate(c)
             delta = sign * perturbation_size(c, j, jac[:, col] if known[col] else None, FRACTION)
-            if not (yield from probe(c, fix, speed, jac, known, col, delta)):
-                speed *= 0.5  # the trajectory lost sight of a landmark: slow down, start over
-                continue
-            gauss_seidel(c, speed, jac, known, horizon)
+            if (yield from probe(c, fix, speed, jac, known, col, delta)):
+                update_speeds(c, speed, jac, known, horizon)
+            else:  # the trajectory lost sight of a landmark: slow down
+                speed *= 0.5
         sign = -sign
         c.end_cycle()
 
@@ -92,7 +105,8 @@ def probe(c: ServoLoop, fix: Fixation, speed: np.ndarray, jac: np.ndarray, known
     f0 = c.last.omega
     cmd, part = fix.step_command(c, speed, jac, shorten=False)
     fixed = fixed + fix.effect(c, part)
-    yield from c.move(cmd, "perturbation", axis=j, note="reference")
+    yield from c.move(cmd, "perturbation", axis=j, note="reference",
+                      update=trajectory_update(c, jac, speed, f0, fixed.copy()))
     if c.recovered:
         return False
     f1 = c.last.omega - fixed
@@ -118,11 +132,35 @@ def probe(c: ServoLoop, fix: Fixation, speed: np.ndarray, jac: np.ndarray, known
     return not c.recovered
 
 
-def gauss_seidel(c: ServoLoop, speed: np.ndarray, jac: np.ndarray, known: np.ndarray,
-                 horizon: int) -> None:
-    """One Gauss-Seidel sweep of the speeds (in place) over every axis with an estimate: each
-    the least-squares speed, along that axis alone, that brings the appearance predicted after
-    ``horizon`` moves at the other axes' speeds to the target, within its step limit."""
+def trajectory_update(c: ServoLoop, jac: np.ndarray, speed: np.ndarray, before: np.ndarray,
+                      fixed: np.ndarray) -> Update:
+    """The update after a reference move at ``speed``: the columns of the moving axes
+    corrected by Broyden's rank-one secant along the speeds (in the perturbation sizes'
+    units), so that they reproduce the change seen along the trajectory (``fixed``: the
+    fixation part's predicted change, taken out). An axis that moves before its perturbation
+    (the initial motion along the optical axis) gets its first estimate so. A change within
+    the noise is not used."""
+    scale = c.perturbation[list(c.axes)]
+    v = speed.copy()
+
+    def update(meas: Measurement) -> int | None:
+        change = meas.omega - fixed - before
+        if not np.any(v) or np.linalg.norm(change[c.rows]) < NOISE_MARGIN * c.noise_norm:
+            return None
+        jac[:] += secant_correction(change - jac @ v, v, scale)
+        return -1
+
+    return update
+
+
+def update_speeds(c: ServoLoop, speed: np.ndarray, jac: np.ndarray, known: np.ndarray,
+                  horizon: int) -> None:
+    """The speeds (in place) that close the error over ``horizon`` moves, within the step
+    limits: jointly once every axis has an estimate, else axis by axis (Gauss-Seidel) over
+    those that have one, each along that axis alone at the others' speeds."""
+    if known.all():
+        speed[:] = c.limit(c.solve(jac) / horizon)
+        return
     rows = c.rows
     for upd in [i for i in range(len(c.axes)) if known[i]]:
         lj = jac[rows, upd]
