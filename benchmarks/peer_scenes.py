@@ -3,6 +3,7 @@ from each spec's own start, at the spec's tolerance and at a tight one.
 
     python benchmarks/peer_scenes.py [--specs experiments/rvc3.yaml,experiments/visp-4pts.yaml]
                                      [--tight 1e-8] [--appearance projective]
+                                     [--field-of-view bounded] [--methods perturbation,...]
 
 Prints moves, path ratio, final position error (fraction of the start-target distance) and
 orientation error per scene, method and tolerance. Noise-free runs: one run each is the figure.
@@ -27,6 +28,10 @@ def main() -> None:
     ap.add_argument("--tight", type=float, default=1e-8)
     ap.add_argument("--appearance", choices=["affine", "projective"], default=None,
                     help="override the specs' appearance for the uncalibrated methods")
+    ap.add_argument("--field-of-view", choices=["unbounded", "bounded"], default=None,
+                    help="override the specs' field of view (bounded: landmarks must stay in "
+                    "the image, and the uncalibrated methods keep them in view)")
+    ap.add_argument("--methods", default=",".join(METHODS))
     args = ap.parse_args()
     print("| scene | method | tolerance | status | moves | path ratio | pos. err / distance "
           "| ori. err (deg) |")
@@ -34,8 +39,11 @@ def main() -> None:
     for path in args.specs.split(","):
         spec, _ = load_spec(ROOT / path)
         spec = with_appearance(spec, args.appearance)
+        if args.field_of_view:
+            spec = spec.model_copy(update={"camera": spec.camera.model_copy(
+                update={"field_of_view": args.field_of_view})})
         for tolerance in (spec.servo.tolerance, args.tight):
-            for method in METHODS:
+            for method in args.methods.split(","):
                 tuned = with_method(spec, method, tolerance=tolerance, max_moves=3000)
                 if method == "ibvs":
                     result = run_baseline(tuned, spec.cam2world("start"))

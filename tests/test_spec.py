@@ -35,6 +35,10 @@ BAD = [
     ("camera:\n  focal_length: abc\n", "camera.focal_length", "valid number"),
     ("camera:\n  projection: fisheye\n", "camera.projection", "perspective"),
     ("servo:\n  max_moves: 1.5\n", "servo.max_moves", "integer"),
+    ("servo:\n  visibility: {margin: -1}\n", "servo.visibility.margin", "greater than or equal"),
+    ("servo:\n  visibility: {margin: 240}\n", "servo.visibility.margin", "below half the image"),
+    ("bench:\n  start_region: {kind: approach, cone: 95}\n", "bench.start_region.cone",
+     "less than or equal to 90"),
 ]
 
 

@@ -23,6 +23,12 @@ class Measurement:
     ok: bool = True
     reason: str = ""
     points: tuple[np.ndarray, ...] = ()  # (N_i, 2) measured image points per landmark, px
+    # what the camera's borders ask of the servo (uvs.servo.visibility): each landmark's
+    # (K_i, 2) image extent (its points, or its region's bounding box corners), the same of
+    # the target view, and the image's (width, height), px
+    extents: tuple[np.ndarray, ...] = ()
+    target_extents: tuple[np.ndarray, ...] = ()
+    image_size: tuple[int, int] = (0, 0)
 
     def __bool__(self) -> bool:
         return self.ok

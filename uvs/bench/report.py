@@ -39,6 +39,8 @@ def write_csv(trials: list[Trial], path: Path) -> None:
     columns = list(COLUMNS[:2]) + keys + list(COLUMNS[2:])
     if any(t.joints_at_limit >= 0 for t in trials):  # arms: joints at a limit at the end
         columns.append("joints_at_limit")
+    if keys:  # --sweep: how much of the image a landmark fills at the target
+        columns.append("target_fill")
     with open(path, "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=columns)
         writer.writeheader()
@@ -73,6 +75,9 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False,
             "diverged", "lost"]
     if moving:
         head += ["steady pos. err", "steady ori. err (deg)"]
+    swept = any(t.sweep for t in trials)
+    if swept:  # how much of the image a landmark fills at the target, per variant
+        head.insert(1, "target fill")
     rows = []
     for method, noise, ts, s in summaries(trials) if summary is None else summary:
 
@@ -90,6 +95,8 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False,
                f"{100 * s['lost']:.0f}%"]
         if moving:
             row += [f"{s['steady_position_error']:.3g}", f"{s['steady_orientation_error']:.3g}"]
+        if swept:
+            row.insert(1, f"{100 * ts[0].target_fill:.0f}%")
         rows.append(row)
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]

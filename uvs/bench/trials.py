@@ -18,6 +18,7 @@ from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.runs.run import Run, run_spec
 from uvs.spec.schema import Spec
+from uvs.world.camera import project
 from uvs.world.landmarks import carry
 from uvs.world.visibility import unseen
 
@@ -53,10 +54,12 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
     """``count`` start poses ``cam2world`` around the spec's target position.
 
     From ``bench.start_region``: positions uniform in a box (+-half_size per axis) or a shell
-    (distance in ``radius``) around the target; the camera looks at the landmarks' centroid
-    displaced by up to +-``aim`` per axis, rolled by up to +-``roll`` degrees; poses with a
-    landmark behind the camera, seen from its other side than at the target, or (bounded
-    field of view) outside the image are redrawn. ``box``, ``aim`` and ``roll`` override the
+    (distance in ``radius``) around the target, or an approach (distance in ``radius`` from
+    the target, within ``cone`` degrees of the line from the landmarks through it); the
+    camera looks at the landmarks' centroid displaced by up to +-``aim`` per axis, rolled by
+    up to +-``roll`` degrees; poses with a landmark behind the camera, seen from its other
+    side than at the target, or (bounded field of view) outside the image are redrawn.
+    ``box``, ``aim`` and ``roll`` override the
     spec. A region that yields no valid pose in ``MAX_DRAWS`` draws raises :class:`UvsError`.
     """
     region = spec.bench.start_region
@@ -73,6 +76,9 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
         if region.kind == "shell" and box is None:
             d = gen.normal(size=3)
             pos = target + d / np.linalg.norm(d) * gen.uniform(*region.radius)
+        elif region.kind == "approach" and box is None:
+            d = cone_direction(target - centre, region.cone, gen)
+            pos = target + d * gen.uniform(*region.radius)
         else:
             half = region.half_size if box is None else box
             pos = target + gen.uniform(-half, half, 3)
@@ -92,6 +98,17 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
         f"bench.start_region: {draws} draws gave {valid} valid start poses of {count} (each "
         f"needs every landmark in front of the camera{bounded} and seen from the target's "
         f"side); enlarge aim or move the region"))
+
+
+def cone_direction(axis: np.ndarray, angle: float, gen: np.random.Generator) -> np.ndarray:
+    """A unit direction uniform on the cap within ``angle`` degrees of ``axis``."""
+    axis = axis / np.linalg.norm(axis)
+    z = gen.uniform(np.cos(np.radians(angle)), 1.0)
+    phi = gen.uniform(0.0, 2.0 * np.pi)
+    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    return z * axis + np.sqrt(1.0 - z * z) * (np.cos(phi) * u + np.sin(phi) * v)
 
 
 def _draw(count: int, propose: Callable[[], np.ndarray | None],
@@ -162,6 +179,9 @@ class Trial:
     sweep: tuple[tuple[str, str], ...] = ()  # (spec key, value) of a --sweep variant
     frames: int = 0  # camera frames measured after moves (several averaged at rest)
     joints_at_limit: int = -1  # arms: joints at a limit when the run ended (-1: no joints)
+    # with --sweep: the largest share of the image's width or height a landmark spans in the
+    # target view (how close the target is)
+    target_fill: float = float("nan")
 
     def row(self) -> dict:
         d = asdict(self)
@@ -169,6 +189,8 @@ class Trial:
         del d["sweep"]
         if self.joints_at_limit < 0:
             del d["joints_at_limit"]
+        if not self.sweep:
+            del d["target_fill"]
         d.update(dict(self.sweep))
         return d
 
@@ -232,7 +254,21 @@ def run_job(job: Job) -> Trial:
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error,
                  appearance=_appearance(spec, job.method), sweep=job.sweep,
-                 frames=result.outcome.frames, joints_at_limit=result.joints_at_limit)
+                 frames=result.outcome.frames, joints_at_limit=result.joints_at_limit,
+                 target_fill=target_fill(spec) if job.sweep else float("nan"))
+
+
+def target_fill(spec: Spec) -> float:
+    """The largest share of the image's width or height that a landmark's vertices span in
+    the target view (evaluation only: ground truth)."""
+    intr = spec.intrinsics()
+    pose = spec.cam2world("target")
+    share = 0.0
+    for lm in spec.landmark_objects("target"):
+        uv = project(lm.world_vertices(), pose, intr)
+        span = uv.max(axis=0) - uv.min(axis=0)
+        share = max(share, float(span[0] / intr.width), float(span[1] / intr.height))
+    return share
 
 
 def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:

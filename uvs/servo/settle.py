@@ -39,7 +39,8 @@ def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
             step = step * noise.settle_gain(k)
             k += 1
         cmd, _ = fixation.step_command(loop, loop.limit(step), jac)
-        yield from loop.move(cmd, "step", note="settle", frames=frames)
+        yield from loop.move(loop.keep_in_view(cmd, jac, fixation.columns), "step",
+                             note="settle", frames=frames)
         loop.end_cycle()
     raise Stop("converged", f"{reason}; then {loop.config.settle_moves} averaging moves of "
                f"{frames} frames each (|omega| within {OFF_FLOOR:g} x the noise of the mean "

@@ -63,7 +63,7 @@ def calibrate(loop: ServoLoop, sign: float = 1.0, scale: float = 1.0,
     if loop.last_frames < frames:
         yield from loop.rest(frames)
     for col, j in enumerate(loop.axes):
-        delta = sign * loop.perturbation[j] * scale
+        delta = loop.deliberate(j, sign * loop.perturbation[j] * scale, jac[:, col])
         total = 0.0
         while True:
             before = loop.last.omega
@@ -82,4 +82,5 @@ def calibrate(loop: ServoLoop, sign: float = 1.0, scale: float = 1.0,
                 break
             delta *= -2.0  # back past the start: the excursion stays a third of the move
         loop.adapt(j, jac[:, col])
+    loop.note_estimate()
     return jac

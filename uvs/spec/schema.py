@@ -194,6 +194,14 @@ class IbvsSpec(Strict):
         return v
 
 
+class VisibilitySpec(Strict):
+    """Keep every landmark ``margin`` px inside the image (uvs.servo.visibility); enabled:
+    null means on with a bounded field of view, off with an unbounded one."""
+
+    margin: Annotated[float, Field(ge=0, le=1e4)] = 10.0  # px; below half the image (checked)
+    enabled: bool | None = None
+
+
 class ServoSpec(Strict):
     method: Literal["calibration", "perturbation", "broyden", "ibvs"] = "calibration"
     perturbation: PerturbationSpec = PerturbationSpec()
@@ -208,6 +216,7 @@ class ServoSpec(Strict):
     # a redundant arm under joint control: keep joints away from their limits in the null
     # space of the estimated Jacobian (from the arm's joint readings and limits)
     joint_limits: Literal["avoid", "off"] = "avoid"
+    visibility: VisibilitySpec = VisibilitySpec()
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
@@ -285,10 +294,14 @@ Distance = Annotated[float, Field(gt=0, le=1e3)]
 class StartRegionSpec(Strict):
     """Where ``uvs bench`` draws start positions around the target position."""
 
-    kind: Literal["box", "shell", "joints"] = "box"  # joints: an arm's configurations
+    # joints: an arm's configurations; approach: behind the target, as seen from the landmarks
+    kind: Literal["box", "shell", "approach", "joints"] = "box"
     half_size: Annotated[float, Field(gt=0, le=1e3)] = 4.0  # box: +-half_size on each axis
-    radius: tuple[Distance, Distance] = (2.0, 6.0)  # shell: distance range from
+    radius: tuple[Distance, Distance] = (2.0, 6.0)  # shell, approach: distance range from
     # the target, smaller first
+    # approach: within this angle (deg) of the line from the landmarks' centroid through the
+    # target, on the target's side
+    cone: Annotated[float, Field(ge=0, le=90)] = 15.0
     aim: Annotated[float, Field(ge=0, le=1e3)] = 0.5  # the camera looks at the landmarks +-
     roll: Annotated[float, Field(ge=0, le=180)] = 10.0  # and is rolled by up to +- this (deg)
     # joints: each joint within +- this of the target's (degrees; one value, or one a joint)
@@ -412,7 +425,14 @@ class Spec(Strict):
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
             noise_samples=s.noise_samples, settle_moves=s.settle_moves, frames=s.frames,
-            joint_limits=s.joint_limits)
+            joint_limits=s.joint_limits, visibility=self.keeps_in_view,
+            visibility_margin=s.visibility.margin)
+
+    @property
+    def keeps_in_view(self) -> bool:
+        """The view-keeping step: as the spec says, else on with a bounded field of view."""
+        enabled = self.servo.visibility.enabled
+        return self.camera.field_of_view == "bounded" if enabled is None else enabled
 
     def warnings(self) -> list[str]:
         """Problems that do not stop a run: affinely symmetric landmarks for contours."""
@@ -501,6 +521,7 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
             problem += f" (and {len(errors) - 1} more problem{'s' * (len(errors) > 2)})"
         raise SpecError(path, key, problem) from None
     spec = _with_urdf(spec, path)
+    _check_margin(spec, path)
     _check_visibility(spec, path)
     check_appearance(spec, path)
     if spec.scene.background.image is not None:
@@ -591,7 +612,7 @@ def _check_robot_poses(spec: Spec, path: str) -> None:
     region = spec.bench.start_region
     if chain is None and region.kind == "joints":
         raise SpecError(path, "bench.start_region.kind", "joints: for arms (the free flyer's "
-                        "starts are a box or a shell)")
+                        "starts are a box, a shell or an approach)")
     if chain is not None and "kind" in region.model_fields_set and region.kind != "joints":
         raise SpecError(path, "bench.start_region.kind", f"{region.kind}: an arm's starts are "
                         "drawn in joint space (kind: joints, joint_half_width)")
@@ -631,6 +652,14 @@ def _check_robot_poses(spec: Spec, path: str) -> None:
             i = int(bad[0])
             raise SpecError(path, key, f"joint {i} ({chain.names[i]}) at {joints[i]:g} is "
                             f"outside its limits [{lo[i]:g}, {hi[i]:g}]")
+
+
+def _check_margin(spec: Spec, path: str) -> None:
+    margin = spec.servo.visibility.margin
+    half = min(spec.camera.resolution) / 2
+    if margin >= half:
+        raise SpecError(path, "servo.visibility.margin", f"{margin:g} px leaves no image: it "
+                        f"must be below half the image's smaller side ({half:g} px)")
 
 
 def _check_visibility(spec: Spec, path: str) -> None:

@@ -54,6 +54,21 @@ class Region:
         return np.abs(self.whitened)
 
 
+def corners(box: tuple[int, int, int, int], offset: np.ndarray) -> np.ndarray:
+    """(4, 2) corners of a region's box (x0, y0, x1, y1, exclusive ends) in the camera's frame:
+    the extent the servo keeps in view."""
+    x0, y0, x1, y1 = box
+    return np.array([[x0, y0], [x1 - 1, y0], [x1 - 1, y1 - 1], [x0, y1 - 1]], float) - offset
+
+
+def frame_size(inset: tuple[int, int, int, int] | None,
+               shape: tuple[int, ...]) -> tuple[int, int]:
+    """(width, height) of the camera's frame: the inset of a padded canvas, or the image."""
+    if inset is None:
+        return int(shape[1]), int(shape[0])
+    return inset[2] - inset[0], inset[3] - inset[1]
+
+
 def extract_regions(image: np.ndarray, count: int,
                     inset: tuple[int, int, int, int] | None = None) -> list[Region]:
     """The ``count`` largest bright regions of a mono8 image (fewer if fewer are found).
@@ -170,7 +185,11 @@ class ContourFeatures:
         point = fixation_point([c.moments.centroid for c in current]) - self.offset
         target = fixation_point([t.moments.centroid for t in self.target]) - self.offset
         self._image = image
-        return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)
+        return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target,
+                           extents=tuple(corners(c.box, self.offset) for c in current),
+                           target_extents=tuple(corners(t.box, self.offset)
+                                                for t in self.target),
+                           image_size=frame_size(self.inset, image.shape))
 
     def outlines(self) -> list[np.ndarray]:
         """(K_i, 2) outline of each landmark's region in the last image measured (none after a

@@ -29,7 +29,7 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
-from uvs.vision.contours import Region
+from uvs.vision.contours import Region, corners, frame_size
 from uvs.vision.moments import AffineEstimate, affine_from_moments, image_moments
 from uvs.vision.outline import iso_outline
 
@@ -304,7 +304,11 @@ class TrackedContours:
         point = fixation_point([c.moments.centroid for c in current]) - self.offset
         target = fixation_point([t.target.moments.centroid for t in self.tracks]) - self.offset
         self._image = image
-        return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target)
+        return Measurement(np.concatenate(omega), fixation_point=point, fixation_target=target,
+                           extents=tuple(corners(c.box, self.offset) for c in current),
+                           target_extents=tuple(corners(t.target.box, self.offset)
+                                                for t in self.tracks),
+                           image_size=frame_size(self.frame, image.shape))
 
     def outlines(self) -> list[np.ndarray]:
         """(K_i, 2) outline of each landmark's region in the last image measured (none after a

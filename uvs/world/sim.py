@@ -142,7 +142,9 @@ class Scene:
                                 for t, p in zip(self.target_points, pts, strict=True)])
         point = fixation_point([p.mean(axis=0) for p in pts])
         return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,
-                           points=tuple(pts))
+                           points=tuple(pts), extents=tuple(pts),
+                           target_extents=tuple(self.target_points),
+                           image_size=(w, self.intrinsics.height))
 
     def tick(self) -> None:
         """The robot made a move (the exposure of a scene drifts with moves)."""

@@ -28,6 +28,9 @@ def gain(c: ServoLoop) -> float:
 # 1.19 on fig3a (benchmarks/servo_methods.py); the estimate it gives is no worse.
 INITIAL_SWEEP = 0.25
 STALL_RECALIBRATE = 10  # cycles without a new best |omega| before a fresh sweep
+# keeping the view: a fresh sweep once a landmark looks this much larger (less one) than at
+# the last sweep (the estimate's translation columns fall short by as much)
+STALE = 1.0
 
 
 class Secant:
@@ -116,7 +119,7 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     while True:
         yield from fix.fixate(c)
         stalled = c.stalled_cycles in (STALL_RECALIBRATE, 2 * STALL_RECALIBRATE)
-        if secant.rejected >= 3 or stalled \
+        if secant.rejected >= 3 or stalled or c.staleness() > STALE \
                 or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
             sign = -sign
             jac = yield from calibrate(c, sign, error_scale(c), c.precise_frames())
@@ -134,6 +137,12 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
                           - np.linalg.norm((before + jac @ step)[rows]))
 
         cmd, fix_part = fix.step_command(c, step, jac)
+        kept = c.keep_in_view(cmd, jac, fix.columns)
+        if kept is not cmd:  # shortened or bent to keep the landmarks in view
+            cmd, step = kept, kept[list(c.axes)]
+            fix_part = kept[list(c.fixation_axes)] if c.fixation_axes else fix_part
+            predicted = float(np.linalg.norm(before[rows])
+                              - np.linalg.norm((before + jac @ step)[rows]))
         fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
 
         yield from c.move(cmd, "step", update=secant.updater(c, jac, step, before, fixing))

@@ -80,11 +80,17 @@ def perturbation(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     while True:
         for col, j in enumerate(c.axes):
             yield from fix.fixate(c)
-            delta = sign * perturbation_size(c, j, jac[:, col] if known[col] else None, FRACTION)
+            column = jac[:, col] if known[col] else None
+            delta = c.deliberate(j, sign * perturbation_size(c, j, column, FRACTION), column)
             if (yield from probe(c, fix, speed, jac, known, col, delta)):
                 update_speeds(c, speed, jac, known, horizon)
-            else:  # the trajectory lost sight of a landmark: slow down
+            else:  # the trajectory lost sight of a landmark, or was about to: slow down
                 speed *= 0.5
+            # a probe's three moves at these speeds keep the landmarks in view
+            probe_moves = c.command(3.0 * speed)
+            kept = c.keep_in_view(probe_moves, jac)
+            if kept is not probe_moves:
+                speed[:] = kept[list(c.axes)] / 3.0
         sign = -sign
         c.end_cycle()
 
@@ -105,15 +111,17 @@ def probe(c: ServoLoop, fix: Fixation, speed: np.ndarray, jac: np.ndarray, known
     f0 = c.last.omega
     cmd, part = fix.step_command(c, speed, jac, shorten=False)
     fixed = fixed + fix.effect(c, part)
+    start = c.last
     yield from c.move(cmd, "perturbation", axis=j, note="reference",
                       update=trajectory_update(c, jac, speed, f0, fixed.copy()))
-    if c.recovered:
-        return False
+    if c.recovered or not c.coasts_in_view(start, 2.0):
+        return False  # lost, or the next two moves at these speeds would leave the image
     f1 = c.last.omega - fixed
     cmd, part = fix.step_command(c, speed + plus, jac, shorten=False)
     fixed = fixed + fix.effect(c, part)
+    start = c.last
     yield from c.move(cmd, "perturbation", axis=j)
-    if c.recovered:
+    if c.recovered or not c.coasts_in_view(start, 1.0):
         return False
     f2 = c.last.omega - fixed
     cmd, part = fix.step_command(c, speed - plus, jac, shorten=False)
