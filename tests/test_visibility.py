@@ -8,7 +8,7 @@ import pytest
 from uvs.bench.trials import with_method
 from uvs.layout import FeatureLayout
 from uvs.runs.run import run_spec
-from uvs.servo.visibility import Band, keep_in_view, point_motion, reach
+from uvs.servo.visibility import Band, Extents, keep_in_view, reach
 from uvs.spec.schema import load_spec, with_appearance
 from uvs.spec.variants import parse_sweep, variants
 from uvs.vision.projective import appearance_of
@@ -30,7 +30,8 @@ def test_point_motion_is_the_image_motion_of_a_change_of_omega(appearance):
     now = affine_view(target, [[1.1, 0.2], [-0.1, 0.9]], [30.0, -20.0])
     layout = FeatureLayout.of(appearance, 1)
     omega = appearance_of(target, now, WIDTH, appearance)
-    position, motion = point_motion([now], omega, layout, WIDTH)
+    extents = Extents([now], omega, layout, WIDTH)
+    position, motion = extents.position, extents.motion(np.eye(omega.size))
     np.testing.assert_allclose(position, now.reshape(-1))
     # a small affine change of the current view, about its centre, and a shift
     step = affine_view(now, [[1.01, -0.02], [0.015, 0.99]], [2.0, 1.5])

@@ -56,10 +56,12 @@ class Band:
         return cls(low, high)
 
 
-def extent_sizes(extents: Sequence[np.ndarray]) -> np.ndarray:
-    """(n,) each landmark's image size: the square root of its extent's bounding box area."""
-    return np.array([float(np.sqrt(np.prod(np.ptp(np.asarray(e, float), axis=0))))
-                     for e in extents])
+def affine_part(omega: np.ndarray, block: int, landmark: int) -> tuple[float, ...]:
+    """A landmark's affine map ``M = [[a, b], [c, d]]`` from its div, curl, def1, def2
+    (``uvs.vision.affine``: ``M - I`` is linear in them), as plain floats."""
+    div, curl, def1, def2 = omega[landmark * block:landmark * block + 4].tolist()
+    return (1.0 + 0.5 * (div + def1), 0.5 * (def2 - curl), 0.5 * (def2 + curl),
+            1.0 + 0.5 * (div - def1))
 
 
 class Clearance:
@@ -82,13 +84,11 @@ class Clearance:
             x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
             cx, cy = sum(xs) / len(xs), sum(ys) / len(ys)
             self.room.append(min(x0 - lo_x, hi_x - x1, y0 - lo_y, hi_y - y1))
-            spread_ = math.sqrt(max((x - cx) ** 2 + (y - cy) ** 2 for x, y in pts))
-            div, curl, def1, def2 = omega[i * block:i * block + 4].tolist()
-            a, b = 1.0 + 0.5 * (div + def1), 0.5 * (def2 - curl)
-            c, d = 0.5 * (def2 + curl), 1.0 + 0.5 * (div - def1)
+            spread = math.sqrt(max((x - cx) ** 2 + (y - cy) ** 2 for x, y in pts))
+            a, b, c, d = affine_part(omega, block, i)
             det = abs(a * d - b * c)
             inverse = math.sqrt(a * a + b * b + c * c + d * d) / det if det > 0 else math.inf
-            self.radius.append(spread_ * inverse)  # |q| <= |M^-1| |p - c|
+            self.radius.append(spread * inverse)  # |q| <= |M^-1| |p - c|
             sizes.append(math.sqrt((x1 - x0) * (y1 - y0)))
         self.sizes = np.array(sizes)
 
@@ -118,9 +118,7 @@ class Extents:
         position: list[float] = []
         for i, e in enumerate(extents):
             pts = np.asarray(e, float).tolist()
-            div, curl, def1, def2 = omega[i * layout.block:i * layout.block + 4].tolist()
-            a, b = 1.0 + 0.5 * (div + def1), 0.5 * (def2 - curl)
-            c, d = 0.5 * (def2 + curl), 1.0 + 0.5 * (div - def1)
+            a, b, c, d = affine_part(omega, layout.block, i)
             det = a * d - b * c
             cx = sum(p[0] for p in pts) / len(pts)
             cy = sum(p[1] for p in pts) / len(pts)
@@ -152,23 +150,6 @@ class Extents:
         dx = self.width * dtx + 0.5 * ((ddiv + ddef1) * qx + (ddef2 - dcurl) * qy)
         dy = self.width * dty + 0.5 * ((ddef2 + dcurl) * qx + (ddiv - ddef1) * qy)
         return np.stack([dx, dy], axis=1).reshape(-1, *change.shape[1:])
-
-
-def point_motion(extents: Sequence[np.ndarray], omega: np.ndarray, layout: FeatureLayout,
-                 width: float) -> tuple[np.ndarray, np.ndarray]:
-    """The extents' (2N,) points and the (2N, rows) matrix that maps a change of omega to
-    their image motion (x and y of each point, interleaved)."""
-    ext = Extents(extents, omega, layout, width)
-    return ext.position, ext.motion(np.eye(omega.size))
-
-
-def spread(rate: np.ndarray, doubt: float) -> np.ndarray:
-    """(2N,) how far each point may land from its predicted motion ``rate`` (2N,) in any
-    direction: ``doubt`` times the length of that motion."""
-    if doubt <= 0:
-        return np.zeros_like(rate)
-    length = np.hypot(rate[0::2], rate[1::2])
-    return np.repeat(doubt * length, 2)
 
 
 def reach(position: np.ndarray, rate: np.ndarray, band: Band, doubt: float = 0.0) -> float:

@@ -133,16 +133,13 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
             sign = -sign
         before = c.last.omega
         rows = c.rows
-        predicted = float(np.linalg.norm(before[rows])
-                          - np.linalg.norm((before + jac @ step)[rows]))
-
         cmd, fix_part = fix.step_command(c, step, jac)
         kept = c.keep_in_view(cmd, jac, fix.columns)
         if kept is not cmd:  # shortened or bent to keep the landmarks in view
             cmd, step = kept, kept[list(c.axes)]
             fix_part = kept[list(c.fixation_axes)] if c.fixation_axes else fix_part
-            predicted = float(np.linalg.norm(before[rows])
-                              - np.linalg.norm((before + jac @ step)[rows]))
+        predicted = float(np.linalg.norm(before[rows])
+                          - np.linalg.norm((before + jac @ step)[rows]))
         fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
 
         yield from c.move(cmd, "step", update=secant.updater(c, jac, step, before, fixing))
