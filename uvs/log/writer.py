@@ -74,6 +74,7 @@ class RunLog:
         self.method, self.names, self.labels = method, actuator_names, omega_labels
         # joint names and a function joints -> (L, 3) link origins, for robots with joints
         self.joint_names, self.links = joint_names, links
+        self._target_figure: tuple[bytes, list] | None = None  # the target's links, once
         self.joint_limits = None if joint_limits is None else \
             [[v if np.isfinite(v) else None for v in row]
              for row in np.asarray(joint_limits).tolist()]
@@ -168,6 +169,16 @@ class RunLog:
             self._json("/camera/target_points", 0, 0, {
                 "timestamp": stamp(0), "points": [p.tolist() for p in target_points]})
 
+    def _target_links(self, target_joints: np.ndarray | None) -> list:
+        """The target configuration's stick figure, computed once per target (it is the same
+        on every move of a run)."""
+        if not self.links or target_joints is None:
+            return []
+        key = np.asarray(target_joints, float).tobytes()
+        if self._target_figure is None or self._target_figure[0] != key:
+            self._target_figure = (key, self.links(target_joints).tolist())
+        return self._target_figure[1]
+
     def write(self, move: Move) -> None:
         """All topics of one move; every FLUSH_EVERY moves the chunk goes to disk."""
         seq, ns = move.move, move.move * SIM_STEP_NS
@@ -213,8 +224,7 @@ class RunLog:
             "step_limit": floats(move.step_limit), "note": move.note})
         if move.joints is not None:
             links = self.links(move.joints).tolist() if self.links else []
-            target_links = self.links(move.target_joints).tolist() \
-                if self.links and move.target_joints is not None else []
+            target_links = self._target_links(move.target_joints)
             joints = {
                 "timestamp": ts, "move": seq, "names": list(self.joint_names),
                 "position": floats(move.joints), "target": floats(move.target_joints),

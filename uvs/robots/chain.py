@@ -101,8 +101,15 @@ class Chain:
         return end, jac
 
     def rates(self) -> np.ndarray:
-        """Per joint, the factor from the spec's unit to the Jacobian's (deg -> rad)."""
-        return np.array([np.pi / 180 if j.kind == "revolute" else 1.0 for j in self.joints])
+        """Per joint, the factor from the spec's unit to the Jacobian's (deg -> rad); read
+        only (built once: every kinematics call scales by it)."""
+        return self._rates
+
+    @cached_property
+    def _rates(self) -> np.ndarray:
+        rates = np.array([np.pi / 180 if j.kind == "revolute" else 1.0 for j in self.joints])
+        rates.setflags(write=False)
+        return rates
 
 
 class _Engine:
