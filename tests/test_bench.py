@@ -72,6 +72,23 @@ def test_moving_target_tracking_stays_bounded(experiments, tmp_path):
         assert t.steady_position_error < 0.2 and t.steady_orientation_error < 2.0
 
 
+def test_moving_arm_bench_starts_each_run_from_its_own_configuration(experiments):
+    """An arm's moving-target runs start from the drawn configurations, not the spec's start
+    (they did, every one of them, before)."""
+    from uvs.spec.variants import parse_sweep, variants
+
+    spec, _ = load_spec(experiments / "ur5.yaml")
+    spec = variants(spec, [parse_sweep("target_motion.velocity=[0.0005,0,0]"),
+                           parse_sweep("bench.moving_moves=20"),
+                           parse_sweep("bench.steady_moves=5")])[0][1]
+    jobs = make_jobs(spec, ["broyden", "ibvs"], [0.0], 2, moving=True)
+    assert jobs[0].start_joints != jobs[1].start_joints
+    trials = [run_job(j) for j in jobs]
+    for method in ("broyden", "ibvs"):
+        a, b = (t for t in trials if t.method == method)
+        assert a.path_ratio != b.path_ratio, (a, b)
+
+
 def test_bench_command_writes_results(experiments, tmp_path):
     out = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--starts", "3",
                                     "--methods", "broyden,ibvs", "--noise", "0,0.5",

@@ -278,13 +278,15 @@ def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
     servo = {"tolerance": 1e-12, "max_moves": b.moving_moves,
              "divergence": spec.servo.divergence.model_copy(update={"cycles": 10**6})}
     errors: list[tuple[float, float]] = []
+    joints = np.array(job.start_joints) if job.start_joints else None  # an arm's start
     if job.method == "ibvs":
         result = run_baseline(spec.model_copy(update={"servo": spec.servo.model_copy(
             update=servo)}), start, job.noise, on_pose=lambda c, t: errors.append(
-                (position_error(c, t), rotation_angle_deg(c, t))), stream=job.start)
+                (position_error(c, t), rotation_angle_deg(c, t))), stream=job.start,
+            start_joints=joints)
     else:
         run = Run(with_method(spec, job.method, **servo), render=False, start2world=start,
-                  pixel_noise=job.noise, stream=job.start)
+                  pixel_noise=job.noise, stream=job.start, start_joints=joints)
         for _move in run.moves():
             errors.append((position_error(run.pose(), run.target2world),
                            rotation_angle_deg(run.pose(), run.target2world)))
