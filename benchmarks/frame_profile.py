@@ -1,13 +1,15 @@
-"""Where a camera frame's time goes: one seeded run profiled (cProfile), its time split into
-the stages of the pipeline, per camera frame and per move.
+"""Where a camera frame's time goes: one seeded run timed (each frame's render + track, no
+profiler), then the same run profiled (cProfile), its time split into the stages of the
+pipeline, per camera frame.
 
     python benchmarks/frame_profile.py [--spec experiments/fig3a-realistic.yaml]
                                        [--moves 8] [--log]
 
-Stages (by the functions that own the time): backdrop (the background plane warped into the
-image), landmarks (polygons, exact coverage, shading, distractors), blur, noise (grey noise),
-tracking (thresholds, regions, the search and the shape check), moments, alignment, servo
-(the controller's own arithmetic), log (encoding and writing, with --log), other.
+Stages (by the functions that own the time): clean images (the backdrop warped in; the
+landmarks, shading, distractors and blur: made once per pose, reused while the camera rests),
+grey noise (drawn on the pixels the features read), the frame completed for viewing (with
+--log: the rest of the frame's noise), tracking and contours, moments, log (encoding and
+writing, with --log), and the rest (servo, simulator).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import pstats
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -24,9 +27,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # stage: the functions whose cumulative time it is, as (file name, function name); a cv2 or
 # numpy builtin is named "<GaussianBlur>" with file "~"
 STAGES = [
-    ("backdrop (background plane warped in)", (("scene_render", "_draw_backdrop"),)),
-    ("blur", (("~", "<GaussianBlur>"),)),
-    ("grey noise drawn", (("~", "<randn>"),)),
+    ("clean images: backdrop warped in", (("scene_render", "_draw_backdrop"),)),
+    ("grey noise drawn and added (pixels read)", (("frames", "_noisy"),)),
+    ("frame completed for viewing (--log)", (("frames", "complete"),)),
     ("moments", (("moments", "image_moments"),)),
     ("tracking and contours (less moments)", (("tracking", "measure"),
                                                 ("contours", "measure"))),
@@ -43,6 +46,30 @@ def cumulative(stats: pstats.Stats, keys: tuple[tuple[str, str], ...]) -> float:
     return out
 
 
+def timed_run(spec) -> tuple[list[float], float, int, int]:
+    """One run without the profiler: each frame's render + track time (s), the run's time,
+    its moves and camera frames."""
+    from uvs.runs.run import Run
+
+    start = time.perf_counter()
+    run = Run(spec, render=False)
+    scene, times = run.scene, []
+    measure = scene.measure
+
+    def timed(cam2world):
+        t0 = time.perf_counter()
+        out = measure(cam2world)
+        times.append(time.perf_counter() - t0)
+        return out
+
+    scene.measure = timed  # type: ignore[method-assign]
+    for _ in run.moves():
+        pass
+    assert run.result is not None
+    return times, time.perf_counter() - start, run.result.outcome.moves, \
+        run.result.outcome.frames
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--spec", default=str(ROOT / "experiments/fig3a-realistic.yaml"))
@@ -56,6 +83,11 @@ def main() -> None:
     spec, text = load_spec(args.spec)
     spec = spec.model_copy(update={"servo": spec.servo.model_copy(
         update={"max_moves": args.moves})})
+    times, seconds, moves, frames = timed_run(spec)
+    print(f"{spec.name}, no profiler: {moves} moves, {frames} camera frames in {seconds:.2f} s "
+          f"(set-up included); a frame's render + track: median "
+          f"{1e3 * statistics.median(times):.2f} ms, mean {1e3 * statistics.fmean(times):.2f} "
+          f"ms over {len(times)} frames")
     profile = cProfile.Profile()
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
@@ -74,23 +106,24 @@ def main() -> None:
     stats = pstats.Stats(profile)
     parts = {name: cumulative(stats, keys) for name, keys in STAGES}
     parts["tracking and contours (less moments)"] -= parts["moments"]
-    compose = cumulative(stats, (("scene_render", "compose"), ("render", "render")))
-    parts["landmarks, shading, distractors (less backdrop)"] = compose - parts[
-        "backdrop (background plane warped in)"]
-    degrade = cumulative(stats, (("render", "degrade"),))
-    parts["noise added and clipped (less the draw, blur)"] = degrade - parts["blur"] - parts[
-        "grey noise drawn"]
+    # complete() draws its noise through _noisy too
+    parts["grey noise drawn and added (pixels read)"] -= parts[
+        "frame completed for viewing (--log)"]
+    clean = cumulative(stats, (("sim", "_clean"),))
+    parts["clean images: landmarks, shading, distractors, blur"] = clean - parts[
+        "clean images: backdrop warped in"]
     parts["servo, simulator and the rest"] = total - sum(parts.values())
-    images = sum(nc for (file, _l, name), (_cc, nc, _tt, _ct, _c) in stats.stats.items()  # type: ignore[attr-defined]
-                 if Path(file).stem == "sim" and name == "camera_image")
-    print(f"{spec.name}: {moves} moves, {frames} camera frames measured after moves, "
-          f"{images} images rendered (the target view and the noise samples at the start "
-          f"included), {total:.2f} s in all")
-    print("| stage | s | share | ms per image rendered |")
+    calls = {name: nc for (file, _l, name), (_cc, nc, _tt, _ct, _c) in stats.stats.items()  # type: ignore[attr-defined]
+             if Path(file).stem in ("frames", "sim")}
+    images = calls.get("frame", 0)
+    print(f"profiled: {moves} moves, {frames} camera frames measured after moves, {images} "
+          f"frames made (the noise samples at the start included; the target view's mean is "
+          f"one), {calls.get('_clean', 0)} clean images, {total:.2f} s in all")
+    print("| stage | s | share | ms per frame made |")
     print("| --- | --- | --- | --- |")
-    for stage, seconds in sorted(parts.items(), key=lambda kv: -kv[1]):
-        print(f"| {stage} | {seconds:.2f} | {100 * seconds / total:.1f}% | "
-              f"{1e3 * seconds / max(images, 1):.2f} |")
+    for stage, secs in sorted(parts.items(), key=lambda kv: -kv[1]):
+        print(f"| {stage} | {secs:.2f} | {100 * secs / total:.1f}% | "
+              f"{1e3 * secs / max(images, 1):.2f} |")
 
 
 if __name__ == "__main__":

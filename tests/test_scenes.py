@@ -30,7 +30,7 @@ def test_scene_is_off_by_default_and_each_part_shows(experiments):
     assert not spec.scene.active and make_scene(spec).camera is None
     real, _ = load_spec(experiments / "fig3a-realistic.yaml")
     scene = make_scene(real)
-    img = scene.camera_image(real.cam2world("target"))
+    img = scene.frame(scene.camera_image(real.cam2world("target")))  # the camera's own frame
     corner = img[:100, :100].astype(float)
     assert corner.std() > 5 and 30 < corner.mean() < 120  # textured background, shaded
     assert len(scene.camera.distractors) == 3

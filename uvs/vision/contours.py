@@ -31,6 +31,8 @@ from uvs.vision.projective import Homography, normalise, projective_invariants
 THRESHOLD = 128
 MARGIN = 3  # px around a component that still count as its (anti-aliased, blurred) edge
 MIN_AREA = 20  # px: smaller components are noise
+WINDOW = 0.5  # a tracked frame is looked at around the last regions, by this of their size ...
+WINDOW_PX = 24  # ... and at least this many px (the whole image when a region reaches past)
 
 
 @dataclass(frozen=True)
@@ -69,6 +71,21 @@ def frame_size(inset: tuple[int, int, int, int] | None,
     return inset[2] - inset[0], inset[3] - inset[1]
 
 
+def label(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 8-connected components of a 0/1 mono8 mask: its labels (0 the background), as
+    ``cv2.connectedComponentsWithStats`` gives them, and every label's area (int32, as cv2
+    counts them), without cv2's statistics pass (four times the labelling's cost here); a
+    component's box comes from :func:`box_of` where it is needed."""
+    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    return labels, np.bincount(labels.ravel(), minlength=n).astype(np.int32)
+
+
+def box_of(labels: np.ndarray, i: int) -> tuple[int, int, int, int]:
+    """(x, y, width, height) of component ``i``."""
+    x, y, w, h = cv2.boundingRect((labels == i).view(np.uint8))
+    return int(x), int(y), int(w), int(h)
+
+
 def extract_regions(image: np.ndarray, count: int,
                     inset: tuple[int, int, int, int] | None = None) -> list[Region]:
     """The ``count`` largest bright regions of a mono8 image (fewer if fewer are found).
@@ -76,20 +93,43 @@ def extract_regions(image: np.ndarray, count: int,
     ``inset`` (x0, y0, x1, y1) is the camera's real frame inside a padded canvas: a region
     reaching outside it touches the border.
     """
+    return _regions(image, count, inset, None) or []
+
+
+def regions_in(image: np.ndarray, count: int, inset: tuple[int, int, int, int] | None,
+               window: tuple[int, int, int, int]) -> list[Region] | None:
+    """:func:`extract_regions` looking only in ``window`` (x0, y0, x1, y1), or None when it
+    holds no bright pixel or one within a region's margin of its edge (a region may reach
+    past it: look at the whole image). The regions are those of the whole image whenever the
+    rest of it is dark."""
+    return _regions(image, count, inset, window)
+
+
+def _regions(image: np.ndarray, count: int, inset: tuple[int, int, int, int] | None,
+             window: tuple[int, int, int, int] | None) -> list[Region] | None:
     h, w = image.shape
-    mask = cv2.threshold(image, THRESHOLD - 1, 1, cv2.THRESH_BINARY)[1]  # >= THRESHOLD
+    wx, wy = (0, 0) if window is None else window[:2]
+    crop = image if window is None else image[wy:window[3], wx:window[2]]
+    mask = cv2.threshold(crop, THRESHOLD - 1, 1, cv2.THRESH_BINARY)[1]  # >= THRESHOLD
     x, y, bw, bh = cv2.boundingRect(mask)
     if bw == 0 or bh == 0:
-        return []
-    sub = mask[y:y + bh, x:x + bw]
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(sub, connectivity=8)
-    order = [i for i in np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1
-             if stats[i, cv2.CC_STAT_AREA] >= MIN_AREA][:count]
+        return [] if window is None else None
+    if window is not None:
+        edge = MARGIN + 1  # a region's box reaches this far past its pixels
+        mh, mw = mask.shape
+        if ((x < edge and wx > 0) or (y < edge and wy > 0)
+                or (x + bw > mw - edge and window[2] < w)
+                or (y + bh > mh - edge and window[3] < h)):
+            return None
+        x, y = x + wx, y + wy
+    sub = mask[y - wy:y - wy + bh, x - wx:x - wx + bw]
+    labels, areas = label(sub)
+    order = [int(i) for i in np.argsort(-areas[1:]) + 1 if areas[i] >= MIN_AREA][:count]
     frame = inset or (0, 0, w, h)
     kernel = np.ones((2 * MARGIN + 1, 2 * MARGIN + 1), np.uint8)
     out = []
     for i in order:
-        cx, cy, cw, ch = stats[i, :4]
+        cx, cy, cw, ch = box_of(labels, i)
         x0, y0 = max(x + cx - MARGIN, 0), max(y + cy - MARGIN, 0)
         x1, y1 = min(x + cx + cw + MARGIN, w), min(y + cy + ch + MARGIN, h)
         local = np.zeros((y1 - y0, x1 - x0), np.uint8)
@@ -150,7 +190,10 @@ class ContourFeatures:
 
     def measure(self, image: np.ndarray) -> Measurement:
         self._image = None  # no outlines to draw unless this image is measured
-        regions = extract_regions(image, self.count, self.inset)
+        window = self._window(image.shape)
+        regions = None if window is None else regions_in(image, self.count, self.inset, window)
+        if regions is None or len(regions) < self.count:
+            regions = extract_regions(image, self.count, self.inset)
         if len(regions) < self.count:
             return Measurement(np.zeros(0), ok=False,
                                reason=f"found {len(regions)} landmark region(s) of {self.count}")
@@ -190,6 +233,23 @@ class ContourFeatures:
                            target_extents=tuple(corners(t.box, self.offset)
                                                 for t in self.target),
                            image_size=frame_size(self.inset, image.shape))
+
+    def _window(self, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:
+        """Where the landmarks' regions can be in the next image: around the last ones, by
+        WINDOW of their size and at least WINDOW_PX."""
+        if self.previous is None:
+            return None
+        h, w = shape[:2]
+        boxes = np.array([r.box for r in self.previous])
+        size = float(np.max(boxes[:, 2:] - boxes[:, :2]))
+        grow = int(max(WINDOW * size, WINDOW_PX))
+        return (max(int(boxes[:, 0].min()) - grow, 0), max(int(boxes[:, 1].min()) - grow, 0),
+                min(int(boxes[:, 2].max()) + grow, w), min(int(boxes[:, 3].max()) + grow, h))
+
+    def window(self) -> tuple[int, int, int, int] | None:
+        """The part of the next image the extractor reads unless a region reaches past it
+        (None: all of it), for a camera that reads out only what is used."""
+        return None if self.aligners else self._window(self._target_image.shape)
 
     def outlines(self) -> list[np.ndarray]:
         """(K_i, 2) outline of each landmark's region in the last image measured (none after a

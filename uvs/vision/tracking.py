@@ -29,7 +29,7 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
-from uvs.vision.contours import Region, corners, frame_size
+from uvs.vision.contours import Region, box_of, corners, frame_size, label
 from uvs.vision.moments import AffineEstimate, affine_from_moments, image_moments
 from uvs.vision.outline import iso_outline
 
@@ -67,6 +67,17 @@ class Track:
 
 
 
+def median_u8(values: np.ndarray) -> float:
+    """``np.median`` of mono8 values (the same number), from their histogram: ten times
+    faster than sorting on a landmark's pixels."""
+    below = np.cumsum(np.bincount(values, minlength=256))
+    n = int(below[-1])
+    upper = int(np.searchsorted(below, n // 2, side="right"))
+    if n % 2:
+        return float(upper)
+    return (int(np.searchsorted(below, n // 2 - 1, side="right")) + upper) / 2.0
+
+
 def _signature_distance(a: Region, b: Region) -> float:
     return float(np.abs(np.log(a.signature + 1e-3) - np.log(b.signature + 1e-3)).sum())
 
@@ -96,26 +107,26 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
         mask &= (smooth > band[0]) & (smooth < band[1])
     if neck:
         mask = _split_necks(mask, neck)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    labels, sizes = label(mask.view(np.uint8))
     kernel = np.ones((2 * EDGE + 1, 2 * EDGE + 1), np.uint8)
     wide = np.ones((4 * EDGE + 1, 4 * EDGE + 1), np.uint8)
     h, w = crop.shape
     out = []
-    for i in range(1, n):
-        area = stats[i, cv2.CC_STAT_AREA]
-        if area < max(MIN_AREA, areas[0]) or area > areas[1]:
-            continue
-        cx, cy, cw, ch = stats[i, :4]
+    fits = (sizes >= max(MIN_AREA, areas[0])) & (sizes <= areas[1])
+    fits[0] = False  # the background
+    for i in np.flatnonzero(fits):
+        cx, cy, cw, ch = box_of(labels, int(i))
         pad = 2 * EDGE + 1
         bx0, by0 = max(cx - pad, 0), max(cy - pad, 0)
         bx1, by1 = min(cx + cw + pad, w), min(cy + ch + pad, h)
         comp = (labels[by0:by1, bx0:bx1] == i).astype(np.uint8)
-        grey = crop[by0:by1, bx0:bx1].astype(float)
+        mono = crop[by0:by1, bx0:bx1]
+        grey = mono.astype(float)
         near = cv2.dilate(comp, kernel)
         around = cv2.dilate(comp, wide).astype(bool) & ~near.astype(bool)
         inner = cv2.erode(comp, np.ones((3, 3), np.uint8)).astype(bool)
-        fg = float(np.median(grey[inner])) if inner.any() else float(np.median(grey[comp > 0]))
-        bg = float(np.median(grey[around])) if around.any() else float(level)
+        fg = median_u8(mono[inner]) if inner.any() else median_u8(mono[comp > 0])
+        bg = median_u8(mono[around]) if around.any() else float(level)
         if abs(fg - bg) < 1.0:
             continue
         # the background under the edge band, filled in from the pixels just outside it
@@ -269,9 +280,20 @@ class TrackedContours:
             self.tracks.append(Track(best, bright, 0.5 * (inside + outside),
                                      max(abs(inside - outside), 1.0), inside=inside,
                                      outside=outside, outline=_outline(best)))
-        self.target_median = max(float(np.median(target_image)), 1.0)
+        self.target_median = max(median_u8(target_image.ravel()), 1.0)
         self._target_image = target_image
         self._image: np.ndarray | None = None
+
+    def window(self) -> tuple[int, int, int, int] | None:
+        """The part of the next image the tracker reads (None: all of it), for a camera that
+        reads out only what is used: the union of the landmarks' search windows."""
+        if any(t.previous is None for t in self.tracks):
+            return None
+        shape = self._target_image.shape
+        boxes = np.array([self._grow(t.previous.box, shape, MARGIN_FRACTION, MARGIN_PX)  # type: ignore[union-attr]
+                          for t in self.tracks])
+        return (int(boxes[:, 0].min()), int(boxes[:, 1].min()), int(boxes[:, 2].max()),
+                int(boxes[:, 3].max()))
 
     @staticmethod
     def _grow(box, shape, fraction: float, least: int) -> tuple[int, int, int, int]:
@@ -288,7 +310,7 @@ class TrackedContours:
         omega: list[np.ndarray] = []
         notes: list[str] = []
         # the change of overall brightness since the target view, for whole-image searches
-        gain = max(float(np.median(image)), 1.0) / self.target_median \
+        gain = max(median_u8(image.ravel()), 1.0) / self.target_median \
             if any(t.previous is None for t in self.tracks) else 1.0
         try:
             for i, track in enumerate(self.tracks):

@@ -75,10 +75,19 @@ class Camera:
     def frame(self, landmarks: Sequence[Landmark], cam2world: np.ndarray, intr: Intrinsics,
               jitter: float = 0.0, rng: np.random.Generator | None = None,
               gain: float | None = None) -> np.ndarray:
-        albedo = self.look.albedo or (1.0,) * len(landmarks)
-        img = compose(landmarks, albedo, self.distractors, cam2world, intr, self.backdrop,
-                      self.look.light, self.gain() if gain is None else gain, jitter, rng)
+        """One whole noise-free frame (mono8) at this frame's exposure, or at ``gain``."""
+        img, _fill = self.clean(landmarks, cam2world, intr, None, jitter, rng)
+        img *= np.float32(self.gain() if gain is None else gain)
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+    def clean(self, landmarks: Sequence[Landmark], cam2world: np.ndarray, intr: Intrinsics,
+              region: tuple[int, int, int, int] | None = None, jitter: float = 0.0,
+              rng: np.random.Generator | None = None) -> tuple[np.ndarray, float]:
+        """The float image (at gain 1) of ``region`` (x0, y0, x1, y1; None: all of it) and the
+        grey the backdrop has beyond its texture (0 without one)."""
+        albedo = self.look.albedo or (1.0,) * len(landmarks)
+        return compose(landmarks, albedo, self.distractors, cam2world, intr, self.backdrop,
+                       self.look.light, 1.0, jitter, rng, region)
 
     def designations(self, landmarks: Sequence[Landmark], cam2world: np.ndarray,
                      intr: Intrinsics) -> list[np.ndarray]:
@@ -165,7 +174,9 @@ def shade(normal: np.ndarray, cam2world: np.ndarray, origin: np.ndarray,
 
 
 def _draw_backdrop(image: np.ndarray, back: Backdrop, cam2world: np.ndarray,
-                   intr: Intrinsics, light) -> None:
+                   intr: Intrinsics, light, corner: tuple[int, int] = (0, 0)) -> float:
+    """The backdrop warped into ``image``, whose pixel (0, 0) is the camera's ``corner``;
+    returns its grey beyond the texture (0 when the plane is behind the camera)."""
     rot = cam2world[:3, :3].T
     p2w = back.plane2world
     k = np.array([[intr.focal_length, 0, intr.principal_point[0]],
@@ -176,23 +187,31 @@ def _draw_backdrop(image: np.ndarray, back: Backdrop, cam2world: np.ndarray,
                             [0, back.texel, -half * back.texel], [0, 0, 1.0]])
     cols = np.column_stack([rot @ p2w[:3, 0], rot @ p2w[:3, 1],
                             rot @ (p2w[:3, 3] - cam2world[:3, 3])])
-    hom = k @ cols @ texel2plane
+    shift = np.array([[1.0, 0, -corner[0]], [0, 1.0, -corner[1]], [0, 0, 1.0]])
+    hom = shift @ k @ cols @ texel2plane if any(corner) else k @ cols @ texel2plane
     if float(cols[2, 2]) <= 0:  # the plane's origin behind the camera: leave it out
-        return
+        return 0.0
+    lit = shade(p2w[:3, 2], cam2world, p2w[:3, 3], light)
     warped = cv2.warpPerspective(back.texture, hom, (image.shape[1], image.shape[0]),
                                  flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                                  borderValue=back.level)
-    image += warped * shade(p2w[:3, 2], cam2world, p2w[:3, 3], light)
+    image += warped * lit
+    return back.level * lit
 
 
 def compose(landmarks: Sequence[Landmark], albedo: Sequence[float],
             distractors: Sequence[Landmark], cam2world: np.ndarray, intr: Intrinsics,
             backdrop: Backdrop | None, light, gain: float, jitter: float = 0.0,
-            rng: np.random.Generator | None = None) -> np.ndarray:
-    """The camera's float image: backdrop, then polygons far to near, times the gain."""
-    image = np.zeros((intr.height, intr.width), np.float32)
+            rng: np.random.Generator | None = None,
+            region: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, float]:
+    """The camera's float image of ``region`` (x0, y0, x1, y1; None: the whole image):
+    backdrop, then polygons far to near, times the gain; and the backdrop's grey beyond its
+    texture, times the gain."""
+    x0, y0, x1, y1 = region or (0, 0, intr.width, intr.height)
+    image = np.zeros((y1 - y0, x1 - x0), np.float32)
+    fill = 0.0
     if backdrop is not None:
-        _draw_backdrop(image, backdrop, cam2world, intr, light)
+        fill = _draw_backdrop(image, backdrop, cam2world, intr, light, (x0, y0))
     polys = [(lm, WHITE * a, True) for lm, a in zip(landmarks, albedo, strict=True)]
     polys += [(d, WHITE * 0.9, False) for d in distractors]
     depth = [float(to_camera(lm.world_vertices(), cam2world)[:, 2].mean()) for lm, _a, _l in polys]
@@ -201,13 +220,15 @@ def compose(landmarks: Sequence[Landmark], albedo: Sequence[float],
         uv = image_polygon(lm, cam2world, intr, jitter if is_landmark else 0.0, rng)
         if len(uv) == 0:
             continue
-        cov, r0, c0 = coverage(uv, intr.height, intr.width)
+        cov, r0, c0 = coverage(uv - [x0, y0] if x0 or y0 else uv, *image.shape)
         if cov.size == 0:
             continue
         lit = grey * shade(lm.normal, cam2world, lm.plane2world[:3, 3], light)
-        region = image[r0:r0 + cov.shape[0], c0:c0 + cov.shape[1]]
-        region += cov.astype(np.float32) * (lit - region)
-    return image * gain
+        under = image[r0:r0 + cov.shape[0], c0:c0 + cov.shape[1]]
+        under += cov.astype(np.float32) * (lit - under)
+    if gain != 1.0:
+        image *= np.float32(gain)
+    return image, fill * gain
 
 
 def make_distractors(landmarks: Sequence[Landmark], count: int,

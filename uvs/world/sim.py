@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import cv2
 import numpy as np
 
 from uvs.errors import TargetViewError
@@ -18,9 +19,13 @@ from uvs.vision.extractor import contour_extractor
 from uvs.vision.projective import appearance_of
 from uvs.vision.tracking import TrackedContours
 from uvs.world.camera import Intrinsics, in_front, in_image, project
+from uvs.world.frames import Box, Clean, Frames
 from uvs.world.landmarks import Landmark
-from uvs.world.render import degrade, render, render_view
+from uvs.world.render import degrade, image_polygon, render, render_view
 from uvs.world.scene_render import Camera, Look
+
+REACH = 0.75 + 0.1  # a scene is composed this far around a landmark, in its image size ...
+REACH_PX = 40 + 8  # ... and at least this many px (the tracker's window, and its blur)
 
 
 def canvas_of(intrinsics: Intrinsics, bounded: bool, features: str) -> tuple[int, Intrinsics]:
@@ -58,7 +63,6 @@ class Scene:
         self.rng = np.random.default_rng(rng)
         self.features, self.blur, self.grey_noise = features, blur, grey_noise
         self.appearance = appearance
-        self.last_image: np.ndarray | None = None
         target_points = self.image_points(target2world, noise=False)
         if target_points is None:
             raise TargetViewError("a landmark is not visible from the target pose")
@@ -69,6 +73,10 @@ class Scene:
         self.pad, self.canvas = canvas_of(intrinsics, bounded, features)
         self.camera = Camera(look, self.landmarks, target2world, self.canvas) \
             if look is not None and features == "contours" else None
+        self.frames = Frames((self.canvas.height, self.canvas.width), self._clean, self._key,
+                             self.camera.gain if self.camera is not None else lambda: 1.0,
+                             grey_noise, pixel_noise, self.rng, self.rng.spawn(1)[0])
+        self._last_image: np.ndarray | None = None
         if features == "contours":
             self.target_image = self.target_view(target2world, target_frames, look)
             inset = (self.pad, self.pad, self.pad + w, self.pad + h)
@@ -87,20 +95,61 @@ class Scene:
             (look is not None and look.flicker > 0)
         if frames <= 1 or not noisy:
             return self.camera_image(target2world)
-        total = np.zeros((self.canvas.height, self.canvas.width))
-        for _ in range(frames):
-            total += self.camera_image(target2world)
-        return np.rint(total / frames).astype(np.uint8)
+        return self.frames.mean(target2world, frames)
 
     def camera_image(self, cam2world: np.ndarray) -> np.ndarray:
         """What the camera records (on the padded canvas): vertex jitter, blur, grey noise;
         with a scene also the background, light, distractors and exposure."""
-        if self.camera is not None:
-            img = self.camera.frame(self.landmarks, cam2world, self.canvas, self.pixel_noise,
-                                    self.rng)
-        else:
-            img = render(self.landmarks, cam2world, self.canvas, self.pixel_noise, self.rng)
-        return degrade(img, self.blur, self.grey_noise, self.rng)
+        img = self.frames.frame(cam2world)
+        self.frames.complete()
+        return img
+
+    def _key(self, cam2world: np.ndarray) -> bytes:
+        """What a clean image depends on: the pose and where the landmarks are."""
+        return cam2world.tobytes() + b"".join(lm.plane2world.tobytes() for lm in self.landmarks)
+
+    def _clean(self, cam2world: np.ndarray, jitter: float,
+               rng: np.random.Generator | None) -> Clean:
+        """The clean image of a pose: plain, the render blurred (mono8, the whole canvas);
+        with a scene, the float composition of the region the camera and the features need,
+        blurred."""
+        ch, cw = self.canvas.height, self.canvas.width
+        if self.camera is None:
+            img = render(self.landmarks, cam2world, self.canvas, jitter, rng)
+            return Clean(degrade(img, self.blur), (0, 0, cw, ch), 0.0, True)
+        region = self._region(cam2world)
+        img, fill = self.camera.clean(self.landmarks, cam2world, self.canvas, region, jitter,
+                                      rng)
+        if self.blur > 0:
+            img = cv2.GaussianBlur(img, (0, 0), self.blur)
+        return Clean(img, region, fill, False)
+
+    def _region(self, cam2world: np.ndarray) -> Box:
+        """The part of the canvas a scene is composed on: the camera's frame, and around each
+        landmark as far as the tracker's window reaches (the rest of the padded canvas, which
+        the camera does not see, is the backdrop's plain grey)."""
+        ch, cw = self.canvas.height, self.canvas.width
+        p, w, h = self.pad, self.intrinsics.width, self.intrinsics.height
+        x0, y0, x1, y1 = p, p, p + w, p + h
+        if not p:
+            return 0, 0, cw, ch
+        for lm in self.landmarks:
+            uv = image_polygon(lm, cam2world, self.canvas)
+            if len(uv) == 0:
+                continue
+            lo, hi = uv.min(axis=0), uv.max(axis=0)
+            grow = max(REACH * float((hi - lo).max()), REACH_PX)
+            x0, y0 = min(x0, int(lo[0] - grow)), min(y0, int(lo[1] - grow))
+            x1, y1 = max(x1, int(hi[0] + grow) + 1), max(y1, int(hi[1] + grow) + 1)
+        return max(x0, 0), max(y0, 0), min(x1, cw), min(y1, ch)
+
+    @property
+    def last_image(self) -> np.ndarray | None:
+        """The camera's frame (not the canvas) of the last measurement: what the log shows."""
+        if self._last_image is not None:
+            self.frames.complete()
+            return self.frame(self._last_image)
+        return None
 
     def frame(self, canvas_image: np.ndarray) -> np.ndarray:
         """The camera's own frame cut from the padded canvas."""
@@ -123,11 +172,13 @@ class Scene:
         """Omega of every landmark, from matched vertices or from contours in the image."""
         if self.contours is not None:
             if not all(in_front(lm.world_vertices(), cam2world) for lm in self.landmarks):
-                self.last_image = self.frame(render(self.landmarks, cam2world, self.canvas))
+                self.frames.drop()
+                self._last_image = render(self.landmarks, cam2world, self.canvas)
                 return Measurement(np.zeros(0), ok=False,
                                    reason="a landmark is behind the camera")
-            img = self.camera_image(cam2world)
-            self.last_image = self.frame(img)  # the camera's frame (logged); not the canvas
+            # grey noise only where the features read (the rest when the frame is looked at)
+            img = self.frames.frame(cam2world, self.contours.window())
+            self._last_image = img
             return self.contours.measure(img)
         pts = self.image_points(cam2world)
         if pts is None:

@@ -1,0 +1,152 @@
+"""The camera's frames of a scene, made as cheaply as the measurement allows.
+
+A camera at rest sees the same clean image frame after frame; only its noise (and exposure
+flicker) changes. So the clean image of a pose is made once and kept while the pose and the
+landmarks stay where they are, and each frame draws only its own grey noise, in float32
+(OpenCV's normal draw, seeded from numpy's ``Generator`` each frame), on the pixels the
+features will read (the extractor's window: a camera's region-of-interest readout). The
+rest of the frame is filled in, from a stream of its own that no measurement depends on, only
+when the frame is looked at (the log's image).
+
+Two kinds of clean image:
+
+- plain (landmarks on black): the exact-coverage render, blurred, as mono8; bit for bit what
+  :func:`~uvs.world.render.degrade` made before noise;
+- a scene's (:class:`~uvs.world.scene_render.Camera`): the float composition of the region
+  the camera and the features need, blurred in float; each frame scales it by its exposure
+  gain, adds its noise, then rounds to mono8.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+Box = tuple[int, int, int, int]  # x0, y0, x1, y1 on the canvas, exclusive ends
+
+
+@dataclass
+class Clean:
+    """A pose's clean image: ``image`` on ``region`` of the canvas (the whole canvas for a
+    plain scene), ``fill`` the grey everywhere else, ``exact`` for a mono8 image that frames
+    add their noise to as is (plain), else float32 scaled by each frame's gain first."""
+
+    image: np.ndarray
+    region: Box
+    fill: float
+    exact: bool
+
+
+def intersect(a: Box, b: Box) -> Box | None:
+    x0, y0, x1, y1 = max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3])
+    return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
+
+
+class Frames:
+    """Frames at one canvas size from ``make_clean(cam2world, jitter, rng)``.
+
+    ``key(cam2world)`` says what the clean image depends on (the pose and where the landmarks
+    are); a frame whose key matches the last one's, without vertex jitter, reuses its clean
+    image. ``gain()`` is the frame's exposure (1 for a plain scene).
+    """
+
+    def __init__(self, shape: tuple[int, int], make_clean: Callable[..., Clean],
+                 key: Callable[[np.ndarray], bytes], gain: Callable[[], float],
+                 grey_noise: float, jitter: float, rng: np.random.Generator,
+                 view_rng: np.random.Generator):
+        self.shape = shape
+        self.make_clean, self.key, self.gain = make_clean, key, gain
+        self.grey_noise, self.jitter = grey_noise, jitter
+        self.rng, self.view_rng = rng, view_rng
+        self._key: bytes | None = None
+        self._clean: Clean | None = None
+        self._pending: tuple[np.ndarray, Clean, float, Box | None] | None = None
+        self.made = 0  # clean images made (the rest of the frames reused one)
+
+    def clean(self, cam2world: np.ndarray) -> Clean:
+        if self.jitter > 0:  # every frame's vertices move: nothing to reuse
+            self.made += 1
+            return self.make_clean(cam2world, self.jitter, self.rng)
+        key = self.key(cam2world)
+        if key != self._key or self._clean is None:
+            self._clean, self._key = self.make_clean(cam2world, 0.0, None), key
+            self.made += 1
+        return self._clean
+
+    def frame(self, cam2world: np.ndarray, window: Box | None = None) -> np.ndarray:
+        """One mono8 frame of the canvas whose pixels in ``window`` (None: all) are final; the
+        others are final once :meth:`complete` has run."""
+        clean = self.clean(cam2world)
+        gain = self.gain()
+        if clean.exact and self.grey_noise <= 0:
+            self._pending = None
+            return clean.image  # shared: a frame is never written to
+        out = self._base(clean, gain)
+        read = clean.region if window is None else intersect(window, clean.region)
+        if read is not None:
+            self._noisy(out, clean, gain, read, self.rng)
+        self._pending = None if read == clean.region else (out, clean, gain, read)
+        return out
+
+    def complete(self) -> None:
+        """The last frame's pixels outside its window made final (noise from the view's own
+        stream): the frame as a viewer sees it."""
+        if self._pending is None:
+            return
+        out, clean, gain, read = self._pending
+        self._pending = None
+        if read is None:
+            self._noisy(out, clean, gain, clean.region, self.view_rng)
+            return
+        x0, y0, x1, y1 = read
+        kept = out[y0:y1, x0:x1].copy()
+        self._noisy(out, clean, gain, clean.region, self.view_rng)
+        out[y0:y1, x0:x1] = kept
+
+    def drop(self) -> None:
+        """The last frame will not be looked at."""
+        self._pending = None
+
+    def mean(self, cam2world: np.ndarray, frames: int) -> np.ndarray:
+        """The mean of ``frames`` frames at rest, rounded to mono8: the clean image at the
+        frames' mean gain with one draw of noise of std grey_noise / sqrt(frames) (the mean of
+        independent Gaussian noise; exact but for rounding and clipping at 0 and 255). With
+        vertex jitter every frame is rendered and the frames are averaged."""
+        if self.jitter > 0:
+            total = np.zeros(self.shape)
+            for _ in range(frames):
+                total += self.frame(cam2world)
+            return np.rint(total / frames).astype(np.uint8)
+        clean = self.clean(cam2world)
+        gain = float(np.mean([self.gain() for _ in range(frames)]))
+        out = self._base(clean, gain)
+        self._noisy(out, clean, gain, clean.region, self.rng, self.grey_noise / np.sqrt(frames))
+        return out
+
+    def _base(self, clean: Clean, gain: float) -> np.ndarray:
+        if clean.exact:
+            return clean.image.copy()
+        return np.full(self.shape, np.clip(np.rint(clean.fill * gain), 0, 255), np.uint8)
+
+    def _noisy(self, out: np.ndarray, clean: Clean, gain: float, box: Box,
+               rng: np.random.Generator, std: float | None = None) -> None:
+        """``out`` on ``box`` (inside the clean region): the clean image times the gain plus
+        grey noise of ``std`` (default grey_noise), rounded and clipped to mono8."""
+        x0, y0, x1, y1 = box
+        rx, ry = clean.region[:2]
+        src = clean.image[y0 - ry:y1 - ry, x0 - rx:x1 - rx]
+        std = self.grey_noise if std is None else std
+        level = np.zeros(src.shape, np.float32)
+        if std > 0:  # OpenCV's normal draw, four times numpy's here, seeded from ``rng``
+            cv2.setRNGSeed(int(rng.integers(2**31 - 1)))
+            cv2.randn(level, np.array([0.0]), np.array([std]))
+        if clean.exact:
+            level += src
+        else:
+            cv2.scaleAdd(src, gain, level, dst=level)
+        np.rint(level, out=level)
+        np.clip(level, 0, 255, out=level)
+        out[y0:y1, x0:x1] = level
