@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint bench figures clean node-mcap
+.PHONY: install run test lint bench figures docs clean node-mcap
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -38,6 +38,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/servo_methods.py
+
+# the documentation site (docs/, mkdocs.yml) into build/site; a broken link or page fails
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 # docs/figures/*.png from the shipped specs (seeded; each under 200 kB)
 figures: $(STAMP)

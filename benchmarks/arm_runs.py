@@ -1,5 +1,5 @@
 """The arms' own experiments, one run each from the spec's start, for every method: the table
-of the README's arm section.
+of the arm page (docs/arms.md).
 
     python benchmarks/arm_runs.py [--specs experiments/fig4.yaml,...] [--methods broyden,...]
 

@@ -19,9 +19,11 @@ def test_help_and_version():
 
 def test_every_command_has_help_and_is_in_readme():
     text = README.read_text()
+    reference = (README.parent / "docs/commands.md").read_text()
     for name, command in main.commands.items():
         assert command.help, name
-        assert re.search(rf"uvs {name}\b", text), f"README does not document 'uvs {name}'"
+        assert re.search(rf"uvs {name}\b", text), f"README does not list 'uvs {name}'"
+        assert re.search(rf"`uvs {name}\b", reference), f"docs/commands.md: no 'uvs {name}'"
 
 
 def test_validate_and_run(experiments, tmp_path, monkeypatch):

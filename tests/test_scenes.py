@@ -86,7 +86,7 @@ def test_realistic_fig3a_servos(experiments):
     spec, _ = load_spec(experiments / "fig3a-realistic.yaml")
     # fewer frames averaged than the shipped spec (target view 64 instead of 256, at most 8 at
     # rest instead of 64): 362 camera frames instead of 1,901, a sixth of the time, and the
-    # same scene, noise and tracker (the shipped spec's own run is in the README)
+    # same scene, noise and tracker (the shipped spec's own run is in docs/scenes.md)
     spec = spec.model_copy(update={
         "camera": spec.camera.model_copy(update={"target_frames": 64}),
         "servo": spec.servo.model_copy(update={"frames": 8})})

@@ -89,8 +89,8 @@ def _expect_exit_2(path, key, words):
         assert len(result.output.strip().splitlines()) == 1
 
 
-def test_readme_ranges_table_is_the_schema_output():
+def test_the_documented_ranges_table_is_the_schema_output():
     from uvs.spec.ranges import ranges_table
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    assert ranges_table() in readme, "README: refresh the table with `uvs schema --ranges`"
+    page = (Path(__file__).resolve().parents[1] / "docs/specs.md").read_text()
+    assert ranges_table() in page, "docs/specs.md: refresh the table with `uvs schema --ranges`"

@@ -2,8 +2,8 @@
 
 Runs fig3a and fig3b (the paper's Figure 3, without and with fixation), fig4 (the Scorbot,
 Figure 4), the fig6a and fig6b movement fields (Figure 6), one camera frame of each realistic
-scene (fig3a-realistic, fig4-realistic) and a small fig3a bench, in a
-temporary folder, and writes the figures the README shows. Seeded: the same code gives the same
+scene (fig3a-realistic, fig4-realistic) and a small fig3a bench, in a temporary folder, and
+writes the figures the README and the documentation show. Seeded: the same code gives the same
 figures (palette PNGs, Pillow comes with matplotlib). Each PNG is checked to stay under 200 kB.
 
     python tools/figures.py [--out docs/figures] [--starts 30] [--jobs 2]

@@ -1,5 +1,5 @@
 """The spec's keys with their types, ranges and defaults, as a Markdown table made from the
-JSON Schema (``uvs schema --ranges``; the README's table is this output)."""
+JSON Schema (``uvs schema --ranges``; the table in docs/specs.md is this output)."""
 
 from __future__ import annotations
 
