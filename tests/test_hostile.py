@@ -355,7 +355,8 @@ def test_write_error_ends_with_one_line_and_a_readable_log(tmp_path, experiments
 @pytest.mark.slow
 def test_sigterm_during_noise_sampling_stops_before_the_first_move(tmp_path):
     spec = write(tmp_path, BASE.replace("name: h", "name: h\nfeatures: contours\ncamera: "
-                                        "{resolution: [2048, 1536], pixel_noise: 0.5}")
+                                        "{resolution: [2048, 1536], pixel_noise: 0.5, "
+                                        "target_frames: 1}")
                  .replace("{method: broyden}", "{method: broyden, noise_samples: 1000}"))
     log = tmp_path / "a.mcap"
     proc = _uvs("run", str(spec), "--log", str(log))
