@@ -17,15 +17,17 @@ from uvs.vision.affine import fixation_point
 from uvs.vision.contours import ContourFeatures
 from uvs.vision.extractor import contour_extractor
 from uvs.vision.projective import appearance_of
-from uvs.vision.tracking import TrackedContours
+from uvs.vision.tracking import MARGIN_FRACTION, MARGIN_PX, TrackedContours
 from uvs.world.camera import Intrinsics, in_front, in_image, project
 from uvs.world.frames import Box, Clean, Frames
 from uvs.world.landmarks import Landmark
 from uvs.world.render import degrade, image_polygon, render, render_view
 from uvs.world.scene_render import Camera, Look
 
-REACH = 0.75 + 0.1  # a scene is composed this far around a landmark, in its image size ...
-REACH_PX = 40 + 8  # ... and at least this many px (the tracker's window, and its blur)
+# a scene is composed this far around a landmark, in its image size, and at least REACH_PX:
+# the tracker's window, and a margin for the blur
+REACH = MARGIN_FRACTION + 0.1
+REACH_PX = MARGIN_PX + 8
 
 
 def canvas_of(intrinsics: Intrinsics, bounded: bool, features: str) -> tuple[int, Intrinsics]:
