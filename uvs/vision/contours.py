@@ -247,9 +247,11 @@ class ContourFeatures:
                 min(int(boxes[:, 2].max()) + grow, w), min(int(boxes[:, 3].max()) + grow, h))
 
     def window(self) -> tuple[int, int, int, int] | None:
-        """The part of the next image the extractor reads unless a region reaches past it
-        (None: all of it), for a camera that reads out only what is used."""
-        return None if self.aligners else self._window(self._target_image.shape)
+        """The part of the next image the extractor is sure to read only: none (all of it).
+        Its thresholding looks in a window (:meth:`_window`), but falls back to the whole
+        image when a region reaches the window's edge, and a camera drawing noise only in the
+        window would then hand it noise-free pixels."""
+        return None
 
     def outlines(self) -> list[np.ndarray]:
         """(K_i, 2) outline of each landmark's region in the last image measured (none after a
