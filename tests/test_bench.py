@@ -90,15 +90,17 @@ def test_moving_arm_bench_starts_each_run_from_its_own_configuration(experiments
 
 
 def test_bench_command_writes_results(experiments, tmp_path):
+    # noise levels are the report test's (docs/reports/bench-fig3a-10.md); ibvs under noise
+    # runs to its move budget
     out = CliRunner().invoke(main, ["bench", str(experiments / "fig3a.yaml"), "--starts", "3",
-                                    "--methods", "broyden,ibvs", "--noise", "0,0.5",
+                                    "--methods", "broyden,ibvs", "--noise", "0",
                                     "--out", str(tmp_path)])
     assert out.exit_code == 0, out.output
     assert "ibvs (calibrated)" in out.output
     rows = (tmp_path / "results.csv").read_text().splitlines()
     assert rows[0].startswith("method,appearance,noise,start,status,success")
     assert {r.split(",")[1] for r in rows[1:]} == {"affine", "points"}
-    assert len(rows) == 1 + 3 * 2 * 2
+    assert len(rows) == 1 + 3 * 2
     assert "| broyden |" in (tmp_path / "summary.md").read_text()
     for name in ("success_vs_noise", "moves", "path_ratios"):
         assert (tmp_path / f"{name}.png").stat().st_size > 5000
@@ -139,13 +141,13 @@ def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
     # Every start used to draw the same noise stream (the spec's seed): a bench measured one
     # realisation of the noise from many places, and its rate hung on the seed. This row gave
     # 11, 7 and 0 successes of 12 for seeds 0, 3 and 7301 (intervals apart); drawn per start,
-    # 10, 8 and 8.
+    # 10, 8 and 8. The two seeds furthest apart before are run (all three: 14 s).
     from uvs.bench.intervals import wilson
 
     spec, _ = load_spec(experiments / "fig3a.yaml")
     spec = spec.model_copy(update={"servo": spec.servo.model_copy(update={"frames": 16})})
     rates = {}
-    for seed in (0, 3, 7301):
+    for seed in (0, 7301):
         seeded = spec.model_copy(update={"seed": seed})
         trials = [run_job(j) for j in make_jobs(seeded, ["broyden"], [1.0], 12)]
         ok = sum(t.success for t in trials)

@@ -179,9 +179,11 @@ def test_quiver_options_are_strict(tmp_path, spec, args, needle):
     refused(["quiver", str(spec), "--out", str(tmp_path / "q.png"), *args], needle)
 
 
-def test_scheduler_that_cannot_be_reached_fails_fast(tmp_path, spec):
+def test_scheduler_that_cannot_be_reached_fails_fast(tmp_path, spec, monkeypatch):
     pytest.importorskip("dask.distributed")
     from uvs.bench import executors
+
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT", 1)  # the wait is the timeout's, not a bug's
 
     out = refused(["bench", str(spec), "--starts", "1", "--methods", "broyden", "--noise", "0",
                    "--out", str(tmp_path / "b"), "--scheduler", "tcp://127.0.0.1:9"],

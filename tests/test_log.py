@@ -333,13 +333,11 @@ def test_replay_compares_runs_and_writes_reproducible_vector_figures(tmp_path):
     assert "fig3a (broyden)" in out.output and "fig3b (broyden)" in out.output
     svg = (tmp_path / "cmp" / "trajectories.svg").read_text()
     assert svg.count("fig3a (broyden)") == 1 and "<dc:date>" not in svg
-    for fmt in ("svg", "pdf"):
-        paths = []
-        for k in (1, 2):
-            out = CliRunner().invoke(main, ["replay", logs[0], "--out",
-                                            str(tmp_path / f"{fmt}{k}"), "--format", fmt])
-            assert out.exit_code == 0, out.output
-            paths.append(tmp_path / f"{fmt}{k}" / f"errors.{fmt}")
-        assert paths[0].read_bytes() == paths[1].read_bytes()  # no date, fixed ids
+    from uvs.plots.figures import errors
+
+    data = read_log(logs[0], keep_images=False)
+    for fmt in ("svg", "pdf"):  # the same log gives the same bytes: no date, fixed ids
+        first = errors(data, tmp_path / fmt, fmt)
+        assert errors(data, tmp_path / f"{fmt}-again", fmt).read_bytes() == first.read_bytes()
     refused = CliRunner().invoke(main, ["replay", *logs, "--repair", str(tmp_path / "r.mcap")])
     assert refused.exit_code == 2 and "give one log" in refused.output
