@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint bench figures docs clean node-mcap
+.PHONY: install run test lint bench figures docs reports clean node-mcap
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -44,6 +44,10 @@ docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 # docs/figures/*.png from the shipped specs (seeded; each under 200 kB)
+# Every table of docs/reports measured again with the command it names; a difference fails.
+reports: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check
+
 figures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python tools/figures.py
 

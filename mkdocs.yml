@@ -3,6 +3,8 @@ site_description: Spratling & Cipolla's uncalibrated visual servoing as an exper
 docs_dir: docs
 site_dir: build/site
 strict: true
+exclude_docs: |
+  reports/
 theme:
   name: material
   features:
@@ -14,6 +16,9 @@ markdown_extensions:
       permalink: true
   - admonition
   - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: [docs]
+      check_paths: true
 nav:
   - Home: index.md
   - Commands and bad input: commands.md

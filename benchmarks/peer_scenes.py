@@ -4,6 +4,7 @@ from each spec's own start, at the spec's tolerance and at a tight one.
     python benchmarks/peer_scenes.py [--specs experiments/rvc3.yaml,experiments/visp-4pts.yaml]
                                      [--tight 1e-8] [--appearance projective]
                                      [--field-of-view bounded] [--methods perturbation,...]
+                                     [--report docs/reports/peer-scenes.md]
 
 Prints moves, path ratio, final position error (fraction of the start-target distance) and
 orientation error per scene, method and tolerance. Noise-free runs: one run each is the figure.
@@ -12,8 +13,10 @@ orientation error per scene, method and tolerance. Noise-free runs: one run each
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+from uvs.bench.published import argv, write_report
 from uvs.bench.trials import run_baseline, with_method
 from uvs.runs.run import run_spec
 from uvs.spec.schema import load_spec, with_appearance
@@ -32,12 +35,15 @@ def main() -> None:
                     help="override the specs' field of view (bounded: landmarks must stay in "
                     "the image, and the uncalibrated methods keep them in view)")
     ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--report", help="also write the table as a Markdown report (.md)")
     args = ap.parse_args()
-    print("| scene | method | tolerance | status | moves | path ratio | pos. err / distance "
-          "| ori. err (deg) |")
-    print("|" + " --- |" * 8)
+    lines = ["| scene | method | tolerance | status | moves | path ratio | pos. err / distance "
+             "| ori. err (deg) |", "|" + " --- |" * 8]
+    print("\n".join(lines))
+    seeds = []
     for path in args.specs.split(","):
         spec, _ = load_spec(ROOT / path)
+        seeds.append(f"{spec.seed} ({spec.name})")
         spec = with_appearance(spec, args.appearance)
         if args.field_of_view:
             spec = spec.model_copy(update={"camera": spec.camera.model_copy(
@@ -50,10 +56,15 @@ def main() -> None:
                 else:
                     result = run_spec(tuned)
                 label = "ibvs (calibrated)" if method == "ibvs" else method
-                print(f"| {spec.name} | {label} | {tolerance:g} | {result.outcome.status} | "
-                      f"{result.outcome.moves} | {result.path_ratio:.3f} | "
-                      f"{result.position_error / result.start_distance:.2e} | "
-                      f"{result.orientation_error:.3g} |")
+                lines.append(f"| {spec.name} | {label} | {tolerance:g} | "
+                             f"{result.outcome.status} | {result.outcome.moves} | "
+                             f"{result.path_ratio:.3f} | "
+                             f"{result.position_error / result.start_distance:.2e} | "
+                             f"{result.orientation_error:.3g} |")
+                print(lines[-1], flush=True)
+    if args.report:
+        write_report(args.report, argv(sys.argv[0], sys.argv[1:]), ", ".join(seeds),
+                     "\n".join(lines))
 
 
 if __name__ == "__main__":

@@ -360,10 +360,12 @@ def validate(spec: str) -> None:
 @click.option("--linear", is_flag=True, help="Arrow length proportional to |movement|.")
 @click.option("--jobs", type=click.IntRange(1, 64), default=2, show_default=True,
               help="Processes to compute the field with.")
+@click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the shares as a Markdown report for the documentation (.md).")
 def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
            projection: str | None, appearance: str | None, out_path: str | None,
-           data_path: str | None,
-           log_path: str | None, linear: bool, jobs: int) -> None:
+           data_path: str | None, log_path: str | None, linear: bool, jobs: int,
+           report_path: str | None) -> None:
     """Draw the movement field of the full estimated Jacobian (the paper's Figure 6)."""
     from uvs.cli.outputs import check_file
     from uvs.plots.figures import quiver_figure
@@ -380,7 +382,8 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
     if problem:
         raise BadInput(f"--depths: {problem}")
     path = Path(out_path) if out_path else Path(loaded.log.dir) / f"{loaded.name}-quiver.png"
-    given = [(opt, p) for opt, p in (("--data", data_path), ("--log", log_path)) if p]
+    given = [(opt, p) for opt, p in (("--data", data_path), ("--log", log_path),
+                                     ("--report", report_path)) if p]
     for opt, p in [("--out" if out_path else "log.dir", str(path))] + given:
         if sum(Path(p).resolve() == Path(q).resolve() for _o, q in given + [("", str(path))]) > 1:
             raise BadInput(f"{opt} {p}: the same file is given for two outputs")
@@ -389,6 +392,8 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
         check_file("--data", data_path, [spec], (".csv", ".npz"))
     if log_path:
         check_file("--log", log_path, [spec])
+    if report_path:
+        check_file("--report", report_path, [spec], (".md",))
     field = FieldSpec(z, grid, extent, orientation)
     _terminate_as_interrupt()
     total = len(field.depths) * grid * grid
@@ -409,6 +414,17 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
     if data_path:
         save_data(result, data_path)
         click.echo(f"data: {data_path}")
+    if report_path:
+        from uvs.bench.published import argv, write_report
+
+        rows = ["| camera z | positions | commanding a movement away from the target |",
+                "| --- | --- | --- |"]
+        rows += [f"| {depth:g} | {grid * grid} | {100 * share:.1f}% |"
+                 for depth, share in zip(field.depths, fractions, strict=True)]
+        rows += [f"\nLandmark {i}'s weak-perspective ambiguous viewpoint: ({amb[0]:.2f}, "
+                 f"{amb[1]:.2f}, {amb[2]:.2f})." for i, amb in enumerate(result.ambiguous)]
+        write_report(report_path, argv("uvs", sys.argv[1:]), str(loaded.seed), "\n".join(rows))
+        click.echo(f"report: {report_path}")
     if log_path:
         from uvs.log import FieldLog
 
@@ -450,9 +466,11 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
               help="Folder for results.csv, summary.md and plots (default: log.dir/bench-<name>).")
 @click.option("--logs", is_flag=True,
               help="Also write every run's MCAP log to <out>/logs (uncalibrated methods).")
+@click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
+              help="Also write the table as a Markdown report for the documentation (.md).")
 def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
           appearance: str | None, sweeps: tuple[str, ...], jobs: int, scheduler: str | None,
-          out_dir: str | None, logs: bool) -> None:
+          out_dir: str | None, logs: bool, report_path: str | None) -> None:
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
     from uvs.bench.executors import run_jobs
     from uvs.bench.intervals import RESAMPLES
@@ -479,6 +497,10 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
         raise BadInput(f"{spec}: target_motion: --moving needs a target_motion in the spec")
     out = check_folder("--out" if out_dir else "log.dir", out_dir or
                        Path(loaded.log.dir) / f"bench-{loaded.name}")
+    if report_path:
+        from uvs.cli.outputs import check_file
+
+        check_file("--report", report_path, [spec], (".md",))
     log_dir = str((out / "logs").resolve()) if logs and not moving else ""
     from uvs.spec.variants import parse_sweep, variants
 
@@ -499,16 +521,20 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     out.mkdir(parents=True, exist_ok=True)
     write_csv(trials, out / "results.csv")
     write_summary_csv(trials, out / "summary.csv", summary)
-    (out / "summary.md").write_text(
-        f"# uvs bench: {loaded.name}\n\n{starts} starts; appearance {loaded.appearance} "
-        f"({loaded.layout().block} parameters per landmark); success within 1% of the "
-        f"start-target distance noise-free (2% with noise) and 1 degree; ibvs is the "
-        f"calibrated baseline (true depths). In brackets: 95% intervals (Wilson's for the "
-        f"success rate, a seeded bootstrap of {RESAMPLES} resamples for the medians); each "
-        f"start draws its noise from its own stream (spec seed {loaded.seed}, spawned by the "
-        f"start's index), shared by the methods at that start.\n\n"
-        f"{table(trials, moving, markdown=True, summary=summary)}\n",
-        encoding="utf-8")
+    about = (f"{starts} starts; appearance {loaded.appearance} "
+             f"({loaded.layout().block} parameters per landmark); success within 1% of the "
+             f"start-target distance noise-free (2% with noise) and 1 degree; ibvs is the "
+             f"calibrated baseline (true depths). In brackets: 95% intervals (Wilson's for the "
+             f"success rate, a seeded bootstrap of {RESAMPLES} resamples for the medians); each "
+             f"start draws its noise from its own stream (spec seed {loaded.seed}, spawned by the "
+             f"start's index), shared by the methods at that start.\n\n"
+             f"{table(trials, moving, markdown=True, summary=summary)}\n")
+    (out / "summary.md").write_text(f"# uvs bench: {loaded.name}\n\n{about}", encoding="utf-8")
+    if report_path:
+        from uvs.bench.published import argv, write_report
+
+        write_report(report_path, argv("uvs", sys.argv[1:]), str(loaded.seed), about)
+        click.echo(f"report: {report_path}")
     for path in bench_figures(trials, out):
         click.echo(f"figure: {path}")
     click.echo(f"results: {out / 'results.csv'}, {out / 'summary.csv'}, {out / 'summary.md'}")
