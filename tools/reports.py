@@ -34,10 +34,10 @@ def main() -> None:
         published = read_report(path)
         with tempfile.TemporaryDirectory() as tmp:
             now = rerun(published, Path(tmp))
-        if now.body == published.body and now.seed == published.seed:
+        same = now.body == published.body and now.seed == published.seed
+        if args.check and same:
             print(f"{name}: the same")
-            continue
-        if args.check:
+        elif args.check:
             differ.append(name)
             print(f"{name}: differs from what `{' '.join(published.command)}` gives now")
             print("\n".join(difflib.unified_diff(published.body.splitlines(),
@@ -46,7 +46,7 @@ def main() -> None:
         else:
             path.write_text(render(published.command, now.seed, now.body, commit_of()),
                             encoding="utf-8")
-            print(f"{name}: written")
+            print(f"{name}: written" + (" (the same figures)" if same else ""))
     if differ:
         sys.exit(f"{len(differ)} report(s) differ: {', '.join(differ)}")
 
