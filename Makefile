@@ -28,9 +28,12 @@ $(NODE_STAMP): Makefile
 
 node-mcap: $(NODE_STAMP)
 
+# Two workers (xdist) that steal work, so a long test does not end the run alone; bytecode
+# cached even where the environment says not to (PYTHONDONTWRITEBYTECODE): every worker and
+# every command a test starts would compile uvs and rewrite the tests again.
 test: $(STAMP)
 	-@$(MAKE) --no-print-directory node-mcap
-	MPLBACKEND=Agg $(BIN)/python -m pytest -n auto
+	PYTHONDONTWRITEBYTECODE= MPLBACKEND=Agg $(BIN)/python -m pytest -n auto --dist worksteal
 
 lint: $(STAMP)
 	$(BIN)/ruff check uvs tests benchmarks

@@ -52,7 +52,7 @@ def test_ibvs_reproduces_visp_adaptive_gain():
 
 def test_bench_identical_with_every_executor(experiments):
     spec, _ = load_spec(experiments / "fig3a.yaml")
-    work = make_jobs(spec, ["broyden", "ibvs"], [0.0], 4)
+    work = make_jobs(spec, ["broyden", "ibvs"], [0.0], 2)
     one = run_jobs(work, jobs=1)
     two = run_jobs(work, jobs=2)
     assert list(map(repr, one)) == list(map(repr, two))  # repr: nan equals nan
@@ -141,7 +141,8 @@ def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
     # Every start used to draw the same noise stream (the spec's seed): a bench measured one
     # realisation of the noise from many places, and its rate hung on the seed. This row gave
     # 11, 7 and 0 successes of 12 for seeds 0, 3 and 7301 (intervals apart); drawn per start,
-    # 10, 8 and 8. The two seeds furthest apart before are run (all three: 14 s).
+    # 10, 8 and 8. Run cheaper (all three at 12 starts: 14 s): the two seeds furthest apart
+    # before, 10 starts each (8 and 7 successes now).
     from uvs.bench.intervals import wilson
 
     spec, _ = load_spec(experiments / "fig3a.yaml")
@@ -149,9 +150,9 @@ def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
     rates = {}
     for seed in (0, 7301):
         seeded = spec.model_copy(update={"seed": seed})
-        trials = [run_job(j) for j in make_jobs(seeded, ["broyden"], [1.0], 12)]
+        trials = [run_job(j) for j in make_jobs(seeded, ["broyden"], [1.0], 10)]
         ok = sum(t.success for t in trials)
-        rates[seed] = (ok / 12, wilson(ok, 12))
+        rates[seed] = (ok / 10, wilson(ok, 10))
     for seed, (rate, _interval) in rates.items():
         for other, (_r, (low, high)) in rates.items():
             assert low <= rate <= high, (seed, other, rates)

@@ -193,18 +193,19 @@ def test_scheduler_that_cannot_be_reached_fails_fast(tmp_path, spec, monkeypatch
     assert not (tmp_path / "b" / "results.csv").exists()
 
 
-def test_start_region_without_valid_poses(tmp_path):
+def test_start_region_without_valid_poses(tmp_path, monkeypatch):
     # a bounded field of view, and every start within 0.1 of a target 0.7 from the landmark:
     # the landmark never fits in the image, so no start is valid
     text = BASE.replace("name: h", "name: h\ncamera: {field_of_view: bounded}").replace(
         "[0, 0, -10]", "[0, 0, -0.7]") + "bench: {start_region: {half_size: 0.1, aim: 0}}\n"
     p = write(tmp_path, text, "empty.yaml")
-    from uvs.bench.trials import MAX_DRAWS
+    from uvs.bench import trials
 
+    monkeypatch.setattr(trials, "MAX_DRAWS", 1000)  # a tenth of the draws: the same refusal
     out = refused(["bench", str(p), "--starts", "5", "--methods", "broyden", "--noise", "0",
                    "--out", str(tmp_path / "b")], "bench.start_region", "0 valid start poses")
     # counted in draws, not seconds: it gives up after MAX_DRAWS for the first pose
-    assert f"{MAX_DRAWS} draws gave 0 valid start poses" in " ".join(out.split()), out
+    assert "1000 draws gave 0 valid start poses" in " ".join(out.split()), out
 
 
 def test_honest_results(tmp_path, experiments):

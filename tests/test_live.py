@@ -35,7 +35,7 @@ def test_a_client_receives_the_logged_payloads(tmp_path):
     log = tmp_path / "live.mcap"
     proc = subprocess.Popen([sys.executable, "-m", "uvs", "run",
                              str(ROOT / "experiments/fig3a.yaml"), "--log", str(log), "--live",
-                             "--port", str(port), "--pace", "0.2"],
+                             "--port", str(port), "--pace", "0.1"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(os.environ, MPLBACKEND="Agg"))
     try:

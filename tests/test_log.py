@@ -100,7 +100,7 @@ from uvs.spec.schema import load_spec
 spec, text = load_spec(sys.argv[1])
 if sys.argv[4] == "slow":  # every chunk still in flight when the next moves are made
     write_chunk = RunLog._write_chunk
-    RunLog._write_chunk = lambda self: (time.sleep(0.5), write_chunk(self))
+    RunLog._write_chunk = lambda self: (time.sleep(0.25), write_chunk(self))
 def hook(move):
     if move.move == int(sys.argv[3]):
         os.kill(os.getpid(), signal.SIGKILL)
@@ -184,9 +184,10 @@ def test_replay_writes_figures(default_log, tmp_path):
         img = mpimg.imread(tmp_path / f"{name}.png")
         assert img.shape[:2] == (600, 800)
         assert img[..., :3].std() > 0.01  # not a blank canvas
-    out = CliRunner().invoke(main, ["replay", str(path), "--out", str(tmp_path / "s"),
-                                    "--format", "svg"])
-    assert out.exit_code == 0 and (tmp_path / "s" / "omega.svg").stat().st_size > 1000
+    from uvs.plots.figures import omega  # replay --format svg: see the vector-figure test
+
+    svg = omega(read_log(path, keep_images=False), tmp_path / "s", "svg")
+    assert svg.stat().st_size > 1000 and svg.read_text().startswith("<?xml")
 
 
 def test_replay_rejects_non_mcap(tmp_path):

@@ -16,8 +16,8 @@ ROOT = Path(__file__).resolve().parents[1]
 REPORTS = ROOT / "docs" / "reports"
 # Re-run on every test, a second or a few each; `python tools/reports.py --check` (in .ci/run)
 # re-runs them all.
-CHEAP = ["quiver-fig6a-grid7", "quiver-fig6b-grid7", "quiver-fig6a-projective-grid7",
-         "peer-scenes", "peer-scenes-projective", "bench-fig3a-10"]
+CHEAP = ["quiver-fig6a-grid7", "quiver-fig6a-projective-grid7", "peer-scenes",
+         "bench-fig3a-10"]
 
 
 @pytest.mark.parametrize("name", CHEAP)
