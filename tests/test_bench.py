@@ -5,7 +5,7 @@ from scipy.spatial.transform import Rotation
 
 from uvs.baselines.ibvs import VISP_LIMITS, Gain, delta_motion, exponential_map, saturate, simulate
 from uvs.bench.executors import run_jobs
-from uvs.bench.trials import make_jobs, run_job, summarise
+from uvs.bench.trials import make_jobs, run_job, summarise, with_method
 from uvs.cli.commands import main
 from uvs.geometry import invert, transform
 from uvs.spec.schema import load_spec
@@ -70,6 +70,28 @@ def test_moving_target_tracking_stays_bounded(experiments, tmp_path):
     for t in trials:
         assert t.status == "max_moves", t
         assert t.steady_position_error < 0.2 and t.steady_orientation_error < 2.0
+
+
+def test_the_target_motion_estimate_tracks_without_lag(experiments):
+    # dynamic Broyden: the target's motion term of omega estimated beside the Jacobian. Two
+    # starts of the fast target (0.056 units and 0.5 deg a move), steady-state errors:
+    # ignoring it 0.478 / 0.479 behind and 3.9 / 4.1 deg; estimating it 0.0 / 0.0033 and
+    # 0.0 / 0.022 deg
+    spec, _ = load_spec(experiments / "fig3a-moving-fast.yaml")
+    for motion, low, high in (("ignore", 0.1, 1.0), ("estimate", 0.0, 0.02)):
+        moving = with_method(spec, "broyden", target_motion=motion)
+        for t in [run_job(j) for j in make_jobs(moving, ["broyden"], [0.0], 2, moving=True)]:
+            assert low <= t.steady_position_error <= high, (motion, t)
+            assert t.steady_orientation_error < (10.0 if motion == "ignore" else 0.2), t
+
+
+def test_only_broyden_estimates_the_target_motion(tmp_path, experiments):
+    text = (experiments / "fig3a-moving.yaml").read_text().replace(
+        "method: broyden", "method: calibration\n  target_motion: estimate")
+    (tmp_path / "m.yaml").write_text(text)
+    out = CliRunner().invoke(main, ["validate", str(tmp_path / "m.yaml")])
+    assert out.exit_code == 2 and "servo" in out.output and "target_motion" in out.output \
+        and "broyden" in out.output, out.output
 
 
 def test_moving_arm_bench_starts_each_run_from_its_own_configuration(experiments):

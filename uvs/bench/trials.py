@@ -215,7 +215,10 @@ class Job:
 
 
 def with_method(spec: Spec, method: str, **servo) -> Spec:
-    """A copy of ``spec`` with another servo method (and other servo keys)."""
+    """A copy of ``spec`` with another servo method (and other servo keys); a target-motion
+    estimate is broyden's, the other methods ignore the target's motion."""
+    if method != "broyden":
+        servo.setdefault("target_motion", "ignore")
     return spec.model_copy(update={"servo": spec.servo.model_copy(
         update={"method": method, **servo})})
 

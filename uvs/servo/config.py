@@ -38,5 +38,6 @@ class ServoConfig:
     settle_moves: int = 8  # averaging moves once |omega| is at the noise floor
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement
     joint_limits: str = "avoid"  # avoid | off: a redundant arm's null-space limit avoidance
+    target_motion: str = "ignore"  # estimate | ignore: broyden's estimate of the target's motion
     visibility: bool = False  # keep every landmark inside the image (uvs.servo.visibility)
     visibility_margin: float = 10.0  # px from the image's border

@@ -54,6 +54,9 @@ class ServoLoop:
         self.frames = 0  # camera frames measured after moves (several at rest when averaging)
         self.last_frames = 1  # frames averaged in :attr:`last`
         self.jacobian: np.ndarray | None = None
+        # the target's own motion term of omega per move, where the method estimates it
+        # (broyden with target_motion: estimate): deliberate moves' columns are taken net of it
+        self.drift: np.ndarray | None = None
         self.last = Measurement(omega=np.zeros(0))
         self.omega0 = 1.0
         self.best_norm, self.best_move = np.inf, 0  # the best |omega| of any move
@@ -369,6 +372,12 @@ class ServoLoop:
     def adapt(self, axis: int, column: np.ndarray) -> None:
         """Adaptive step limits from an axis' estimated column."""
         self.limits.adapt(axis, float(np.linalg.norm(column[self.rows])))
+
+    def ahead(self, jac: np.ndarray, drift: np.ndarray) -> np.ndarray:
+        """The servoed axes' motion that cancels omega's change ``drift`` (the target's own
+        motion in one move): ``-pinv(L) drift`` on the servoed rows, damped as :meth:`solve`."""
+        scale = self.perturbation[list(self.axes)]
+        return noise.solve(jac[self.rows], drift[self.rows], scale, self.noise_norm)
 
     def solve(self, jac: np.ndarray, damping: float | None = None) -> np.ndarray:
         """``-pinv(L) omega`` on the servoed rows, damped by ``damping`` (default: the

@@ -70,7 +70,8 @@ def calibrate(loop: ServoLoop, sign: float = 1.0, scale: float = 1.0,
             total += delta
 
             def update(meas: Measurement, col=col, j=j, delta=delta, before=before) -> int:
-                jac[:, col] = difference_column(meas.omega, before, delta)
+                after = meas.omega if loop.drift is None else meas.omega - loop.drift
+                jac[:, col] = difference_column(after, before, delta)
                 return j
 
             cmd = np.zeros(loop.actuators.count)

@@ -216,6 +216,9 @@ class ServoSpec(Strict):
     # a redundant arm under joint control: keep joints away from their limits in the null
     # space of the estimated Jacobian (from the arm's joint readings and limits)
     joint_limits: Literal["avoid", "off"] = "avoid"
+    # broyden: estimate the target's own motion term of omega beside the Jacobian (dynamic
+    # Broyden, Piepmeier, McMurray & Lipkin 2004) and step ahead of it, or ignore it
+    target_motion: Literal["estimate", "ignore"] = "ignore"
     visibility: VisibilitySpec = VisibilitySpec()
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
@@ -225,6 +228,14 @@ class ServoSpec(Strict):
     min_perturbation: Annotated[float, Field(ge=0, le=1)] = 0.0
     divergence: DivergenceSpec = DivergenceSpec()
     ibvs: IbvsSpec = IbvsSpec()
+
+    @model_validator(mode="after")
+    def _target_motion_is_broydens(self) -> ServoSpec:
+        if self.target_motion == "estimate" and self.method != "broyden":
+            raise ValueError(f"target_motion: estimate is broyden's (the dynamic Broyden "
+                             f"update); method {self.method} cannot estimate the target's "
+                             f"motion: use ignore")
+        return self
 
 
 class BackgroundSpec(Strict):
@@ -425,7 +436,8 @@ class Spec(Strict):
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
             noise_samples=s.noise_samples, settle_moves=s.settle_moves, frames=s.frames,
-            joint_limits=s.joint_limits, visibility=self.keeps_in_view,
+            joint_limits=s.joint_limits, target_motion=s.target_motion,
+            visibility=self.keeps_in_view,
             visibility_margin=s.visibility.margin)
 
     @property

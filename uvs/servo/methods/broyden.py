@@ -1,5 +1,7 @@
 """``broyden``: one calibration sweep, then secant updates of the whole Jacobian after every
-move (after Jaegersand & Nelson), with small exciting perturbations."""
+move (after Jaegersand & Nelson), with small exciting perturbations; with ``target_motion:
+estimate`` the dynamic Broyden update (Piepmeier, McMurray & Lipkin 2004), which estimates the
+target's own motion term of omega beside the Jacobian and steps ahead of it."""
 
 from __future__ import annotations
 
@@ -33,6 +35,19 @@ STALL_RECALIBRATE = 10  # cycles without a new best |omega| before a fresh sweep
 STALE = 1.0
 
 
+class Drift:
+    """The target's own motion term ``b`` of omega, per move: a move ``s`` changes omega by
+    ``J s + b``. Estimated with the Jacobian by one secant update of the augmented ``[J, b]``
+    against the augmented step ``[s / scale, TIME]``: the residual is shared between them in
+    proportion, so that a small move's residual goes to ``b`` (the target moved) and a large
+    one's mostly to ``J``. Blind: the controller knows it makes one move per frame."""
+
+    TIME = 1.0  # the weight of one move of time against a step of one perturbation size
+
+    def __init__(self, rows: int):
+        self.b = np.zeros(rows)
+
+
 class Secant:
     """Broyden's update after a step, with its guards: in axis units normalised by ``scale``
     (the perturbation sizes); a move too small to carry information, or whose effect would be
@@ -41,8 +56,9 @@ class Secant:
 
     REJECT_RATIO = 5.0
 
-    def __init__(self, scale: np.ndarray):
+    def __init__(self, scale: np.ndarray, drift: Drift | None = None):
         self.scale = scale
+        self.drift = drift
         self.rejected = 0  # rejections in a row
 
     def updater(self, c: ServoLoop, jac: np.ndarray, step: np.ndarray, before: np.ndarray,
@@ -54,6 +70,8 @@ class Secant:
         def update(meas: Measurement) -> int | None:
             change = meas.omega - before - fixing  # the servo axes' part of the change
             unit = step / self.scale
+            if self.drift is not None:
+                return self._dynamic(c, jac, change, step, unit)
             if float(unit @ unit) < 1e-6:
                 return None
             if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * c.noise_norm:
@@ -67,6 +85,24 @@ class Secant:
             return -1
 
         return update
+
+    def _dynamic(self, c: ServoLoop, jac: np.ndarray, change: np.ndarray, step: np.ndarray,
+                 unit: np.ndarray) -> int | None:
+        """The dynamic update of ``jac`` and the drift (:class:`Drift`), with the same
+        rejection of a residual out of all proportion to the change."""
+        drift = self.drift
+        assert drift is not None
+        residual = change - jac @ step - drift.b
+        rows = c.rows
+        if np.linalg.norm(residual[rows]) > self.REJECT_RATIO * max(
+                float(np.linalg.norm(change[rows])), float(np.linalg.norm(drift.b[rows]))):
+            self.rejected += 1
+            return None
+        self.rejected = 0
+        weight = float(unit @ unit) + Drift.TIME ** 2
+        jac[:] += np.outer(residual, unit / self.scale) / weight
+        drift.b += residual * (Drift.TIME ** 2 / weight)
+        return -1
 
 
 class Trust:
@@ -111,20 +147,28 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     """
     cfg = c.config
     scale = c.perturbation[list(c.axes)]
-    secant = Secant(scale)
+    drift = Drift(c.last.omega.size) if cfg.target_motion == "estimate" else None
+    c.drift = None if drift is None else drift.b  # the sweeps' columns net of it
+    secant = Secant(scale, drift)
     yield from fix.fixate(c)
     jac = yield from calibrate(c, 1.0, INITIAL_SWEEP, c.precise_frames())
     k = len(c.axes)
     turn, sign, trust = 0, 1.0, Trust()
     while True:
         yield from fix.fixate(c)
-        stalled = c.stalled_cycles in (STALL_RECALIBRATE, 2 * STALL_RECALIBRATE)
+        # tracking a moving target, no new best |omega| is no sign of a stale estimate, and a
+        # sweep, made while the target moves on, loses it
+        stalled = drift is None and \
+            c.stalled_cycles in (STALL_RECALIBRATE, 2 * STALL_RECALIBRATE)
         if secant.rejected >= 3 or stalled or c.staleness() > STALE \
                 or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
             sign = -sign
             jac = yield from calibrate(c, sign, error_scale(c), c.precise_frames())
             secant.rejected, trust = 0, Trust()
         step = trust.bound(c, c.limit(gain(c) * c.solve(jac)))
+        if drift is not None:  # to where the target will be after the move: the trust
+            # region bounds the correction of the error, not the following of the target
+            step = c.limit(step + c.ahead(jac, drift.b))
         excite = np.zeros(k)
         excite[turn] = sign * cfg.excitation * perturbation_size(c, c.axes[turn], jac[:, turn])
         step = c.limit(step + excite)
@@ -138,8 +182,8 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         if kept is not cmd:  # shortened or bent to keep the landmarks in view
             cmd, step = kept, kept[list(c.axes)]
             fix_part = kept[list(c.fixation_axes)] if c.fixation_axes else fix_part
-        predicted = float(np.linalg.norm(before[rows])
-                          - np.linalg.norm((before + jac @ step)[rows]))
+        expected = before + jac @ step + (0.0 if drift is None else drift.b)
+        predicted = float(np.linalg.norm(before[rows]) - np.linalg.norm(expected[rows]))
         fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
 
         yield from c.move(cmd, "step", update=secant.updater(c, jac, step, before, fixing))
@@ -147,5 +191,7 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
             trust.lost()
         else:
             actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
-            trust.judge(predicted, actual, c.noise_norm)
+            # tracking, a prediction within the target's own motion in a move is untestable
+            trust.judge(predicted, actual, c.noise_norm if drift is None else
+                        max(c.noise_norm, float(np.linalg.norm(drift.b[rows]))))
         c.end_cycle()
