@@ -27,6 +27,7 @@ servo:
   tolerance: 1.0e-3
   max_moves: 3000
   lost_grace: 2
+  target_motion: estimate   # dynamic Broyden: the target's own motion estimated and followed
 log:
   dir: logs
 target_motion:

@@ -86,8 +86,9 @@ def test_the_target_motion_estimate_tracks_without_lag(experiments):
 
 
 def test_only_broyden_estimates_the_target_motion(tmp_path, experiments):
-    text = (experiments / "fig3a-moving.yaml").read_text().replace(
-        "method: broyden", "method: calibration\n  target_motion: estimate")
+    text = (experiments / "fig3a-moving.yaml").read_text()  # it estimates the target motion
+    assert "target_motion: estimate" in text
+    text = text.replace("method: broyden", "method: calibration")
     (tmp_path / "m.yaml").write_text(text)
     out = CliRunner().invoke(main, ["validate", str(tmp_path / "m.yaml")])
     assert out.exit_code == 2 and "servo" in out.output and "target_motion" in out.output \
