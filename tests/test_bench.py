@@ -67,8 +67,8 @@ def test_moving_target_tracking_stays_bounded(experiments, tmp_path):
     spec, _ = load_spec(experiments / "fig3a-moving.yaml")
     slow = make_jobs(spec, ["broyden"], [0.0], 2, moving=True)
     trials = [run_job(j) for j in slow]
-    for t in trials:
-        assert t.status == "max_moves", t
+    for t in trials:  # tracking to the end, or to |omega| < 1e-12 with the motion estimated
+        assert t.status in ("max_moves", "converged"), t
         assert t.steady_position_error < 0.2 and t.steady_orientation_error < 2.0
 
 

@@ -93,6 +93,10 @@ class Move:
     robot_note: str = ""  # what the robot controller did to the command (clipped, out of reach)
     features_note: str = ""  # what the image features chose (thresholds, with a scene)
     frames: int = 1  # camera frames averaged at rest for ``omega`` (several: a precise measurement)
+    # continuous timing: the simulated time (s from the start) at which the frame of ``omega``
+    # was delivered and the robot was where ``cam2world`` says; None: look-then-move (the log
+    # gives a move 0.1 s)
+    time: float | None = None
 
     @property
     def omega_norm(self) -> float:
@@ -110,3 +114,4 @@ class Outcome:
     best_norm: float = float("nan")  # the smallest |omega| seen ...
     best_move: int = 0  # ... and the move that reached it
     frames: int = 0  # camera frames measured after moves (more than moves when averaging)
+    seconds: float | None = None  # continuous timing: the robot time the run took

@@ -39,6 +39,8 @@ def write_csv(trials: list[Trial], path: Path) -> None:
     columns = list(COLUMNS[:2]) + keys + list(COLUMNS[2:])
     if any(t.joints_at_limit >= 0 for t in trials):  # arms: joints at a limit at the end
         columns.append("joints_at_limit")
+    if any(np.isfinite(t.seconds) for t in trials):  # continuous timing: robot time
+        columns.append("seconds")
     if keys:  # --sweep: how much of the image a landmark fills at the target
         columns.append("target_fill")
     with open(path, "w", newline="", encoding="utf-8") as fh:
@@ -75,6 +77,9 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False,
             "diverged", "lost"]
     if moving:
         head += ["steady pos. err", "steady ori. err (deg)"]
+    timed = any(np.isfinite(t.seconds) for t in trials)
+    if timed:  # continuous timing: the robot time a run took
+        head.insert(head.index("median frames") + 1, "median robot s")
     swept = any(t.sweep for t in trials)
     if swept:  # how much of the image a landmark fills at the target, per variant
         head.insert(1, "target fill")
@@ -95,6 +100,8 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False,
                f"{100 * s['lost']:.0f}%"]
         if moving:
             row += [f"{s['steady_position_error']:.3g}", f"{s['steady_orientation_error']:.3g}"]
+        if timed:
+            row.insert(7, f"{s.get('median_seconds', float('nan')):.2f}")
         if swept:
             row.insert(1, f"{100 * ts[0].target_fill:.0f}%")
         rows.append(row)

@@ -182,11 +182,14 @@ class Trial:
     # with --sweep: the largest share of the image's width or height a landmark spans in the
     # target view (how close the target is)
     target_fill: float = float("nan")
+    seconds: float = float("nan")  # continuous timing: the robot time the run took
 
     def row(self) -> dict:
         d = asdict(self)
         d["success"] = int(self.success)
         del d["sweep"]
+        if np.isnan(self.seconds):
+            del d["seconds"]
         if self.joints_at_limit < 0:
             del d["joints_at_limit"]
         if not self.sweep:
@@ -258,7 +261,9 @@ def run_job(job: Job) -> Trial:
                  result.position_error, result.orientation_error,
                  appearance=_appearance(spec, job.method), sweep=job.sweep,
                  frames=result.outcome.frames, joints_at_limit=result.joints_at_limit,
-                 target_fill=target_fill(spec) if job.sweep else float("nan"))
+                 target_fill=target_fill(spec) if job.sweep else float("nan"),
+                 seconds=float("nan") if result.outcome.seconds is None
+                 else result.outcome.seconds)
 
 
 def target_fill(spec: Spec) -> float:
@@ -348,6 +353,8 @@ def summarise(trials: list[Trial], intervals: bool = True) -> dict[str, float]:
         "steady_orientation_error": float(np.median([t.steady_orientation_error
                                                      for t in trials])),
     }
+    if any(np.isfinite(t.seconds) for t in trials):  # continuous timing
+        out["median_seconds"] = float(np.median([t.seconds for t in trials]))
     if intervals:
         out["success_low"], out["success_high"] = wilson(len(ok), len(trials))
         for key in INTERVALS:

@@ -99,6 +99,17 @@ class _Finite(click.ParamType):
         return x
 
 
+class _Pace(_Finite):
+    """Seconds to wait after each move, or ``realtime``: the simulated time's own pace."""
+
+    name = "seconds|realtime"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and value.strip().lower() == "realtime":
+            return "realtime"
+        return super().convert(value, param, ctx)
+
+
 @click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="uvs")
 def main() -> None:
@@ -162,10 +173,12 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
 @click.option("--host", default="127.0.0.1", show_default=True, help="--live: address.")
 @click.option("--port", type=click.IntRange(0, 65535), default=8765, show_default=True,
               help="--live: port (0: any free one).")
-@click.option("--pace", type=_Finite(-1e-9, 60), default=0.0, show_default=True,
-              help="--live: seconds to wait after each move, so that it can be watched.")
+@click.option("--pace", type=_Pace(-1e-9, 60), default=0.0, show_default=True,
+              help="--live: seconds to wait after each move, so that it can be watched; "
+                   "realtime: at the simulated time's pace (continuous timing: the frame "
+                   "rate; look-then-move: 0.1 s a move).")
 def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, port: int,
-        pace: float) -> None:
+        pace: float | str) -> None:
     """Run the experiment SPEC (default: experiments/default.yaml) and print a summary."""
     from uvs.cli.outputs import check_file
     from uvs.runs.run import run_spec
@@ -193,10 +206,21 @@ def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, po
     else:
         import time
 
-        wait = (lambda _move: time.sleep(pace)) if pace > 0 else None
+        start = time.monotonic()
+
+        def wait(move) -> None:
+            """--pace: a fixed wait after each move, or until the wall clock reaches the
+            move's simulated time (realtime)."""
+            if pace == "realtime":
+                due = move.time if move.time is not None else 0.1 * move.move
+                time.sleep(max(0.0, start + due - time.monotonic()))
+            else:
+                time.sleep(float(pace))
+
         try:
             result = logged_run(loaded, text, path, " ".join(sys.argv),
-                                interrupts=Interrupts().install(), live=server, on_move=wait)
+                                interrupts=Interrupts().install(), live=server,
+                                on_move=wait if pace else None)
         except OSError as exc:
             raise BadInput(f"{path}: the log could not be written ({exc.strerror or exc}); "
                            f"what was written before is kept (uvs replay {path})") from None

@@ -206,6 +206,8 @@ class _Moves:
         elif topic in ("/camera/pose", "/camera/target_pose", "/servo/omega",
                        "/servo/jacobian", "/servo/command", "/robot/joints"):
             self._at(message.sequence)[topic] = payload
+            if topic == "/servo/command":  # the move's simulated time
+                self._at(message.sequence)["time"] = message.log_time / 1e9
 
     def _at(self, seq: int) -> dict[str, Any]:
         if seq not in self.pending:
@@ -269,7 +271,8 @@ class _Moves:
             else None,
             target_joints=np.array(rec["/robot/joints"]["target"], float)
             if "/robot/joints" in rec else None,
-            robot_note=rec.get("/robot/joints", {}).get("clipped", ""))
+            robot_note=rec.get("/robot/joints", {}).get("clipped", ""),
+            time=rec.get("time"))
         if "/robot/joints" in rec:
             out.links[seq] = np.array(rec["/robot/joints"]["links"], float)
             tl = rec["/robot/joints"].get("target_links")

@@ -99,6 +99,7 @@ class RunLog:
         self._advertise(SCENE_TOPIC, "protobuf", "foxglove.SceneUpdate", "protobuf", scene_fds)
         _add_meta_and_spec(self._writer, "uvs.run", run_meta, spec_text)
         self._since_flush = 0
+        self._time_ns: int | None = None  # the last move's, where moves carry their time
         # A chunk is compressed and written by one background thread: zstd releases the GIL, so
         # it overlaps the next move's rendering and control. Until it is done the writer is
         # not touched; messages wait in ``_pending`` (in order) and are added afterwards.
@@ -181,7 +182,9 @@ class RunLog:
 
     def write(self, move: Move) -> None:
         """All topics of one move; every FLUSH_EVERY moves the chunk goes to disk."""
-        seq, ns = move.move, move.move * SIM_STEP_NS
+        seq = move.move
+        ns = move.move * SIM_STEP_NS if move.time is None else int(round(move.time * 1e9))
+        self._time_ns = None if move.time is None else ns
         ts = stamp(ns)
         if move.image is not None:
             self._image("/camera/image", seq, ns, move.image)
@@ -236,14 +239,15 @@ class RunLog:
                 joints["target_end_pose"] = pose_payload(move.target_end2world)
             self._json("/robot/joints", seq, ns, joints)
             if move.robot_note:
-                self.log("warning", f"move {seq}: {move.robot_note}", seq)
+                self.log("warning", f"move {seq}: {move.robot_note}", seq, ns)
         self._since_flush += 1
         if self._since_flush >= FLUSH_EVERY:
             self._flush()
 
-    def log(self, level: str, message: str, move: int = 0) -> None:
-        """A foxglove.Log message at ``move``."""
-        ns = move * SIM_STEP_NS
+    def log(self, level: str, message: str, move: int = 0, ns: int | None = None) -> None:
+        """A foxglove.Log message at ``move`` (at ``ns``, the move's simulated time, where it
+        is not the look-then-move 0.1 s a move)."""
+        ns = move * SIM_STEP_NS if ns is None else ns
         self._json("/log", move, ns, {"timestamp": stamp(ns), "level": LOG_LEVEL[level],
                                       "message": message, "name": "uvs", "file": "", "line": 0})
 
@@ -255,7 +259,8 @@ class RunLog:
         try:
             if result is not None:
                 self.log("info" if result.get("status") == "converged" else "warning",
-                         f"{result.get('status')}: {result.get('reason')}", moves)
+                         f"{result.get('status')}: {result.get('reason')}", moves,
+                         self._time_ns)
             try:
                 self._end_flush()
             finally:

@@ -129,6 +129,14 @@ def trajectories(runs: list[tuple[str, LogData]], out: Path, fmt: str = "png") -
     return _save(fig, out, "trajectories", fmt)
 
 
+def _clock(data: LogData) -> tuple[np.ndarray, np.ndarray] | None:
+    """(moves, seconds) of a run in continuous timing; None look-then-move (0.1 s a move)."""
+    times = np.array([(m.move, m.time) for m in data.moves if m.time is not None], float)
+    if len(times) < 2 or np.allclose(times[:, 1], 0.1 * times[:, 0], rtol=0, atol=1e-9):
+        return None
+    return times[:, 0], times[:, 1]
+
+
 def errors(data: LogData, out: Path, fmt: str = "png") -> Path:
     """Position and orientation error against moves (the paper's Figure 4e), from the
     ground truth the log records for evaluation."""
@@ -150,6 +158,13 @@ def errors(data: LogData, out: Path, fmt: str = "png") -> Path:
     bottom.set_ylabel("orientation error (deg)")
     bottom.set_xlabel("move")
     top.set_title("error against moves")
+    clock = _clock(data)
+    if clock is not None:  # continuous timing: the robot's seconds along the top
+        frame, seconds = clock
+        top.secondary_xaxis("top", functions=(lambda x: np.interp(x, frame, seconds),
+                                              lambda s: np.interp(s, seconds, frame))
+                            ).set_xlabel("robot time (s)")
+        top.set_title("error against frames and seconds")
     for ax in (top, bottom):
         ax.grid(True, which="major", lw=0.3)
     return _save(fig, out, "errors", fmt, _note(data))
@@ -226,7 +241,7 @@ def step_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
             top.plot(moves, limits[:, i], label=name, lw=1)
         top.legend(ncol=3, fontsize=7)
         for kind, marker in (("calibration", "o"), ("perturbation", "x"), ("fixation", "^"),
-                             ("step", ".")):
+                             ("step", "."), ("pulse", "o"), ("frame", ".")):
             sel = [m for m in data.moves if m.kind == kind]
             if sel:
                 bottom.scatter([m.move for m in sel],

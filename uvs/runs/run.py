@@ -15,7 +15,9 @@ from uvs.records import Move, Outcome
 from uvs.robots.actuation import Actuation
 from uvs.robots.arm import Arm
 from uvs.robots.free_flyer import FreeFlyer
+from uvs.runs.timed import TimedWorld
 from uvs.servo import Controller
+from uvs.servo.continuous import ContinuousController
 from uvs.spec.robot import build_arm
 from uvs.spec.schema import Spec
 from uvs.world.landmarks import carry
@@ -50,6 +52,7 @@ class RunResult:
                 f"moves: {o.moves}"
                 + (f" ({o.frames} camera frames: several averaged at rest)"
                    if o.frames > o.moves else "") + "\n"
+                + (f"robot time: {o.seconds:.3g} s\n" if o.seconds is not None else "") +
                 f"final |omega|: {o.omega_norm:.3g}"
                 + (f" (best {o.best_norm:.3g} at move {o.best_move})"
                    if np.isfinite(o.best_norm) else "") + "\n"
@@ -104,9 +107,24 @@ class Run:
         intr = self.scene.intrinsics
         calibrated = (intr.focal_length, *intr.principal_point) \
             if spec.servo.fixation_mode == "computed" else None
-        self.world_motion = world_motion(spec, self.scene)
-        self.controller: Controller | IbvsController
-        if spec.servo.method == "ibvs":  # CALIBRATED BASELINE
+        self.continuous = spec.servo.timing.mode == "continuous"
+        self.world_motion = None if self.continuous else world_motion(spec, self.scene)
+        self._centre = np.mean([lm.world_vertices().mean(axis=0) for lm in self.scene.landmarks],
+                               axis=0)
+        self.controller: Controller | IbvsController | ContinuousController
+        if self.continuous:
+            timing, dyn = spec.servo.timing, spec.robot.dynamics
+            self.world = TimedWorld(
+                self._advance, lambda: self.scene.measure(self.robot.cam2world),
+                self.robot.actuators.count, timing.rate, timing.latency, timing.exposure,
+                None if dyn.max_velocity is None else np.asarray(dyn.max_velocity, float),
+                None if dyn.max_acceleration is None else np.asarray(dyn.max_acceleration,
+                                                                     float))
+            self.controller = ContinuousController(
+                measure=self.world.measure, actuate=self.world.actuate,
+                actuators=self.robot.actuators, config=spec.servo_config(),
+                layout=spec.layout())
+        elif spec.servo.method == "ibvs":  # CALIBRATED BASELINE
             self.controller = IbvsController(
                 measure=lambda: self.scene.measure(self.robot.cam2world),
                 actuate=self._actuate, count=self.robot.actuators.count,
@@ -157,6 +175,20 @@ class Run:
             self.target2world = self.world_motion @ self.target2world
         return out
 
+    def _advance(self, displacement: np.ndarray, seconds: float) -> None:
+        """Continuous timing: the robot makes ``displacement`` in ``seconds``, and a moving
+        target moves on by its motion over that time (``target_motion`` is per second)."""
+        self.robot.actuate(self.actuation.execute(displacement))
+        self._carry()
+        self.scene.tick()
+        tm = self.spec.target_motion
+        if tm is not None and (np.any(tm.velocity) or np.any(tm.angular_velocity)):
+            step = transform(np.eye(3), self._centre + seconds * np.asarray(tm.velocity, float)) \
+                @ motion(np.zeros(3), seconds * np.asarray(tm.angular_velocity, float)) \
+                @ transform(np.eye(3), -self._centre)
+            self.scene.move_landmarks(step)
+            self.target2world = step @ self.target2world
+
     def moves(self) -> Iterator[Move]:
         last = self.pose()[:3, 3].copy()
         for move in self.controller.run():
@@ -199,6 +231,9 @@ class Run:
 
     def _evaluate(self, outcome: Outcome | None) -> RunResult:
         assert outcome is not None
+        if self.continuous:  # the robot time the run took
+            outcome = dataclasses.replace(outcome, seconds=self.controller.frames
+                                          / self.spec.servo.timing.rate)
         return RunResult(outcome,
                          position_error(self.pose(), self.target2world),
                          rotation_angle_deg(self.pose(), self.target2world),

@@ -64,7 +64,8 @@ def result_metadata(result: RunResult) -> dict[str, str]:
             "position_error": f"{result.position_error:.6g}",
             "orientation_error_deg": f"{result.orientation_error:.6g}",
             "start_distance": f"{result.start_distance:.6g}",
-            "path_length": f"{result.path_length:.6g}"}
+            "path_length": f"{result.path_length:.6g}",
+            **({} if o.seconds is None else {"robot_seconds": f"{o.seconds:.6g}"})}
 
 
 def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",

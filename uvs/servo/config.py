@@ -39,5 +39,16 @@ class ServoConfig:
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement
     joint_limits: str = "avoid"  # avoid | off: a redundant arm's null-space limit avoidance
     target_motion: str = "ignore"  # estimate | ignore: broyden's estimate of the target's motion
+    # when the servo sees and moves (uvs.servo.continuous): look_then_move | continuous, frames
+    # a second, frames of latency, exposure (s), prediction of the present omega (on | off)
+    timing: str = "look_then_move"
+    rate: float = 30.0
+    latency: int = 0
+    exposure: float = 0.0
+    latency_compensation: bool = True
+    # the robot's limits per actuator (units or degrees a second, and a second squared), which
+    # its controller is configured with; None: unlimited
+    max_velocity: tuple[float, ...] | None = None
+    max_acceleration: tuple[float, ...] | None = None
     visibility: bool = False  # keep every landmark inside the image (uvs.servo.visibility)
     visibility_margin: float = 10.0  # px from the image's border

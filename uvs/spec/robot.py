@@ -37,6 +37,19 @@ class ActuationSpec(Strict):
     backlash: list[DeadBand] | None = None  # one dead band per actuator, in its units
 
 
+Rate = Annotated[float, Field(gt=0, le=1e6)]
+
+
+class DynamicsSpec(Strict):
+    """The robot's speed and acceleration limits per actuator (its units a second, and a second
+    squared; degrees for rotations and revolute joints), used with ``servo.timing: {mode:
+    continuous}``; a real robot's controller is configured with them, so the servo knows them.
+    null: unlimited."""
+
+    max_velocity: Annotated[list[Rate], Field(min_length=1, max_length=32)] | None = None
+    max_acceleration: Annotated[list[Rate], Field(min_length=1, max_length=32)] | None = None
+
+
 class DHLinkSpec(Strict):
     """One row of a DH table (``robot.model: dh``): lengths in the scene's unit, degrees."""
 
@@ -75,6 +88,7 @@ class RobotSpec(Strict):
     end_link: Name | None = None
     mount_rotation: Rot3 = (0.0, 0.0, 0.0)  # free flyer: actuator frame -> camera frame (deg)
     actuation: ActuationSpec = ActuationSpec()
+    dynamics: DynamicsSpec = DynamicsSpec()
 
     @model_validator(mode="after")
     def _consistent(self) -> RobotSpec:
@@ -96,16 +110,19 @@ class RobotSpec(Strict):
         count = self.actuator_count()
         wrong = None if count is None else self.actuation_mismatch(count)
         if wrong:
-            raise ValueError(f"actuation.{wrong[0]}: {wrong[1]}")
+            raise ValueError(f"{wrong[0]}: {wrong[1]}")
         return self
 
     def actuation_mismatch(self, count: int) -> tuple[str, str] | None:
-        """(key, problem) where ``robot.actuation`` does not give one value per actuator."""
-        for key in ("scale_error", "backlash"):
-            values = getattr(self.actuation, key)
-            if values is not None and len(values) != count:
-                return key, (f"one value per actuator ({count} for {self.model}), got "
-                             f"{len(values)}")
+        """(key, problem) where ``robot.actuation`` or ``robot.dynamics`` does not give one
+        value per actuator (the key below ``robot.``)."""
+        for group in ("actuation", "dynamics"):
+            for key in ("scale_error", "backlash") if group == "actuation" \
+                    else ("max_velocity", "max_acceleration"):
+                values = getattr(getattr(self, group), key)
+                if values is not None and len(values) != count:
+                    return f"{group}.{key}", (f"one value per actuator ({count} for "
+                                              f"{self.model}), got {len(values)}")
         return None
 
     def actuator_count(self) -> int | None:

@@ -202,6 +202,29 @@ class VisibilitySpec(Strict):
     enabled: bool | None = None
 
 
+
+def _tuple(values: list[float] | None) -> tuple[float, ...] | None:
+    return None if values is None else tuple(values)
+
+class TimingSpec(Strict):
+    """When the servo sees and moves. look_then_move (the paper's): a still image after each
+    move. continuous: frames at ``rate`` Hz, each delivered ``latency`` frames after its
+    exposure of ``exposure`` s (the image is taken at the exposure's middle), and a velocity
+    command per frame, integrated under ``robot.dynamics``."""
+
+    mode: Literal["look_then_move", "continuous"] = "look_then_move"
+    rate: Annotated[float, Field(gt=0, le=10_000)] = 30.0  # frames a second
+    latency: Annotated[int, Field(ge=0, le=1000)] = 0  # frames
+    exposure: Annotated[float, Field(ge=0, le=10)] = 0.0  # seconds, at most a frame period
+
+    @model_validator(mode="after")
+    def _within_a_frame(self) -> TimingSpec:
+        if self.exposure > 1.0 / self.rate:
+            raise ValueError(f"exposure: {self.exposure:g} s is longer than a frame period "
+                             f"(1 / rate = {1.0 / self.rate:.4g} s)")
+        return self
+
+
 class ServoSpec(Strict):
     method: Literal["calibration", "perturbation", "broyden", "ibvs"] = "calibration"
     perturbation: PerturbationSpec = PerturbationSpec()
@@ -219,6 +242,10 @@ class ServoSpec(Strict):
     # broyden: estimate the target's own motion term of omega beside the Jacobian (dynamic
     # Broyden, Piepmeier, McMurray & Lipkin 2004) and step ahead of it, or ignore it
     target_motion: Literal["estimate", "ignore"] = "ignore"
+    timing: TimingSpec = TimingSpec()
+    # continuous: predict the present omega from a late frame and the motion commanded since
+    # (on | off, YAML's booleans)
+    latency_compensation: bool = True
     visibility: VisibilitySpec = VisibilitySpec()
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
@@ -235,6 +262,10 @@ class ServoSpec(Strict):
             raise ValueError(f"target_motion: estimate is broyden's (the dynamic Broyden "
                              f"update); method {self.method} cannot estimate the target's "
                              f"motion: use ignore")
+        if self.timing.mode == "continuous" and self.method != "broyden":
+            raise ValueError(f"timing.mode: continuous runs broyden (velocity commands per "
+                             f"frame, secant updates over frame-to-frame changes); method "
+                             f"{self.method} runs look_then_move only")
         return self
 
 
@@ -437,6 +468,10 @@ class Spec(Strict):
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
             noise_samples=s.noise_samples, settle_moves=s.settle_moves, frames=s.frames,
             joint_limits=s.joint_limits, target_motion=s.target_motion,
+            timing=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
+            exposure=s.timing.exposure, latency_compensation=s.latency_compensation,
+            max_velocity=_tuple(self.robot.dynamics.max_velocity),
+            max_acceleration=_tuple(self.robot.dynamics.max_acceleration),
             visibility=self.keeps_in_view,
             visibility_margin=s.visibility.margin)
 
@@ -597,7 +632,7 @@ def _with_urdf(spec: Spec, path: str) -> Spec:
     assert chain is not None
     wrong = robot.actuation_mismatch(robot.actuator_count() or chain.count)
     if wrong:
-        raise SpecError(path, f"robot.actuation.{wrong[0]}", wrong[1])
+        raise SpecError(path, f"robot.{wrong[0]}", wrong[1])
     return spec.model_copy(update={"robot": robot})
 
 

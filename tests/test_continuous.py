@@ -1,0 +1,130 @@
+"""Servoing in time (servo.timing: continuous): frames at a rate, delivered late, a velocity per
+frame under the robot's limits; the time in every record and log message."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from uvs.bench.trials import make_jobs, run_job, with_method
+from uvs.cli.commands import main
+from uvs.log import read_log
+from uvs.records import Measurement
+from uvs.runs.run import Run, run_spec
+from uvs.runs.session import logged_run
+from uvs.runs.timed import TimedWorld
+from uvs.servo.continuous import Motion, pulse
+from uvs.spec.schema import load_spec
+
+
+@pytest.fixture
+def continuous(experiments):
+    return load_spec(experiments / "fig3a-continuous.yaml")
+
+
+def test_the_controller_knows_the_motion_it_made():
+    # its own velocity ramps, integrated exactly between any two times
+    motion = Motion(1, 0.1, np.array([1.0]), np.array([2.0]))
+    for wanted in (1.0, 1.0, 1.0, 0.0):
+        motion.commit(motion.shape(np.array([wanted])))
+    # ramps 0 -> 0.2 -> 0.4 -> 0.6 -> 0.4 (acceleration 2 a second, 0.1 s periods)
+    assert motion.between(0.0, 0.4)[0] == pytest.approx(0.01 + 0.03 + 0.05 + 0.05)
+    assert motion.between(0.05, 0.15)[0] == pytest.approx(0.0075 + 0.0125)
+    assert motion.between(-1.0, 0.0)[0] == 0.0 and motion.between(0.4, 9.0)[0] == 0.0
+    for goal, accel, vmax in ((0.1, 2.0, 1.0), (0.5, 2.0, 0.3), (0.1, np.inf, np.inf)):
+        ends = pulse(goal, accel, vmax, 1 / 30)
+        starts = [0.0] + ends[:-1]
+        assert sum((a + b) / 2 / 30 for a, b in zip(starts, ends, strict=True)) == \
+            pytest.approx(goal)
+        assert ends[-1] == 0.0 and max(ends) <= vmax + 1e-12
+        assert max(abs(b - a) for a, b in zip(starts, ends, strict=True)) <= accel / 30 + 1e-12
+
+
+def test_a_frame_is_delivered_latency_frames_after_its_exposure():
+    poses = []
+    state = {"x": 0.0}
+
+    def advance(d, seconds):
+        state["x"] += float(d[0])
+
+    def capture():
+        poses.append(state["x"])
+        return Measurement(omega=np.array([state["x"]]))
+
+    world = TimedWorld(advance, capture, 1, rate=10, latency=2, exposure=0.1)
+    seen = [world.measure().omega[0]]
+    for _ in range(5):
+        world.actuate(np.array([1.0]))  # 1 a second, reached by the first period's end
+        seen.append(world.measure().omega[0])
+    # exposed at the exposure's middle (0.05 s before a period's end), delivered two frames
+    # later: 0.0125 into the first ramp (0.05 of it at its end), then 0.1 a period
+    assert seen[:3] == [0.0, 0.0, 0.0]
+    assert seen[3:] == pytest.approx([0.0125, 0.1, 0.2])
+    assert world.time == pytest.approx(0.5)
+
+
+def test_fig3a_in_time_converges_and_says_how_long_it_took(continuous):
+    spec, _ = continuous
+    run = Run(spec, render=False)
+    times = [m.time for m in run.moves()]
+    result = run.result
+    assert result.outcome.status == "converged" and result.success(0.01, 1.0), result.summary()
+    rate = spec.servo.timing.rate
+    assert result.outcome.seconds == pytest.approx(result.outcome.frames / rate)
+    assert times == pytest.approx([k / rate for k in range(len(times))])
+    assert "robot time: " in result.summary()
+
+
+def test_latency_with_and_without_compensation(continuous):
+    spec, _ = continuous
+    for latency in (0, 5):
+        for compensate in (True, False):
+            tuned = with_method(spec, "broyden", latency_compensation=compensate,
+                                timing=spec.servo.timing.model_copy(update={"latency": latency}))
+            result = run_spec(tuned)
+            assert result.success(0.01, 1.0), (latency, compensate, result.summary())
+
+
+def test_the_log_carries_the_simulated_time(continuous, tmp_path):
+    spec, text = continuous
+    spec = with_method(spec, "broyden", max_moves=120)  # a part of the run is enough
+    logged_run(spec, text, tmp_path / "c.mcap")
+    data = read_log(tmp_path / "c.mcap", keep_images=False)
+    rate = spec.servo.timing.rate
+    assert [m.time for m in data.moves] == pytest.approx([m.move / rate for m in data.moves])
+    assert data.result["robot_seconds"] == f"{120 / rate:.6g}"
+    out = CliRunner().invoke(main, ["replay", str(tmp_path / "c.mcap"), "--out",
+                                    str(tmp_path / "f"), "--format", "svg"])
+    assert out.exit_code == 0, out.output
+    assert "robot time (s)" in (tmp_path / "f" / "errors.svg").read_text()
+
+
+def test_a_moving_target_is_followed_in_time(experiments):
+    spec, _ = load_spec(experiments / "fig3a-moving-continuous.yaml")
+    errors = {}
+    for motion in ("estimate", "ignore"):
+        moving = with_method(spec, "broyden", target_motion=motion)
+        (trial,) = [run_job(j) for j in make_jobs(moving, ["broyden"], [0.0], 1, moving=True)]
+        errors[motion] = trial.steady_position_error
+    # the first start: 1.1e-7 behind estimating the target's motion, 0.085 ignoring it
+    assert errors["estimate"] < 1e-4 and errors["ignore"] > 0.03, errors
+
+
+@pytest.mark.parametrize("change, key", [
+    ("rate: 30", "rate: 0"), ("rate: 30", "rate: 20000"), ("latency: 2", "latency: -1"),
+    ("exposure: 0.01", "exposure: 0.05"), ("method: broyden", "method: calibration"),
+    ("max_velocity: [2, 2, 2, 30, 30, 30]", "max_velocity: [2, 2, 0, 30, 30, 30]"),
+    ("max_acceleration: [4, 4, 4, 60, 60, 60]", "max_acceleration: [4, 4, 4]")])
+def test_bad_timing_exits_2_naming_the_key(experiments, tmp_path, change, key):
+    text = (experiments / "fig3a-continuous.yaml").read_text()
+    assert change in text
+    (tmp_path / "c.yaml").write_text(text.replace(change, key))
+    out = CliRunner().invoke(main, ["validate", str(tmp_path / "c.yaml")])
+    assert out.exit_code == 2 and "Traceback" not in out.output, out.output
+    name = key.split(":")[0]
+    path = {"rate": "servo.timing", "latency": "servo.timing", "exposure": "servo.timing",
+            "method": "servo", "max_velocity": "robot.dynamics",
+            "max_acceleration": "robot"}[name]
+    assert path in out.output and (name in out.output or "timing.mode" in out.output), \
+        out.output

@@ -1,0 +1,323 @@
+"""Servoing in time: a velocity command per camera frame (``servo.timing: {mode: continuous}``).
+
+Each frame the controller gets the image exposed ``latency`` frames ago and sends the
+velocity for the next frame period. It knows what a real controller knows of itself: the frame
+rate, the latency and exposure of its camera (each frame's timestamp), and the velocity and
+acceleration limits it is configured with, within which it shapes its own commands; so it knows
+the motion it made between any two exposures. From that:
+
+- the Jacobian starts from deliberate velocity pulses, one per axis (the calibration sweep in
+  time): each moves its axis by the perturbation size and comes to rest, and the column is the
+  change of omega between the frames exposed before and after, over the motion made;
+- Broyden's secant update then runs over frame-to-frame changes of omega against the motion
+  made between the two exposures, with the target's own motion term per second (``servo.
+  target_motion: estimate``) estimated beside it, as :mod:`uvs.servo.methods.broyden` does per
+  move;
+- with ``latency_compensation: on`` the present omega is predicted from the late frame and the
+  motion made since its exposure, through the estimate;
+- the velocity is ``-gain pinv(L) omega`` (plus ``-pinv(L) b`` following the target), limited
+  by the step limits per frame period and the robot's velocity and acceleration limits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from uvs.layout import FeatureLayout
+from uvs.records import Actuators, Measurement, Move, Outcome
+from uvs.servo import noise
+from uvs.servo.config import ServoConfig
+from uvs.servo.limits import StepLimits
+
+
+class _End(Exception):
+    """The run ended (:attr:`ContinuousController.outcome` says how)."""
+
+
+GAIN = 2.0  # per second: the error's correction, -GAIN pinv(L) omega (times servo.gain)
+REJECT_RATIO = 5.0  # a residual this many times its change: not used (as broyden's)
+# The secant update waits until the motion since its last update is this long (in
+# perturbation sizes; one frame's motion is a few hundredths), or, tracking a moving target,
+# WINDOW seconds have passed: a frame's own change is mostly what the estimate got wrong
+# elsewhere, and over a longer baseline it says more.
+SECANT_UNIT = 0.25
+WINDOW = 0.5
+
+
+class Motion:
+    """The controller's own velocities, one linear ramp per frame period: what it commanded
+    within its limits, hence the motion it made between any two times."""
+
+    def __init__(self, count: int, period: float, max_velocity: np.ndarray,
+                 max_acceleration: np.ndarray):
+        self.period, self.vmax, self.amax = period, max_velocity, max_acceleration
+        self.velocity = np.zeros(count)
+        self.ramps: list[tuple[np.ndarray, np.ndarray]] = []  # (start, end) velocity per period
+
+    def shape(self, wanted: np.ndarray) -> np.ndarray:
+        """The velocity at the end of the next period: ``wanted`` within the velocity limits,
+        reached as far as the acceleration limits allow."""
+        target = np.clip(wanted, -self.vmax, self.vmax)
+        step = self.amax * self.period
+        return self.velocity + np.clip(target - self.velocity, -step, step)
+
+    def commit(self, end: np.ndarray) -> np.ndarray:
+        """Record the next period's ramp to ``end``; its displacement."""
+        start, self.velocity = self.velocity, end
+        self.ramps.append((start, end))
+        return 0.5 * (start + end) * self.period
+
+    def between(self, t0: float, t1: float) -> np.ndarray:
+        """The displacement made from time ``t0`` to ``t1`` (seconds from the first period's
+        start; before it the robot was at rest)."""
+        out = np.zeros_like(self.velocity)
+        p = self.period
+        first, last = max(int(np.floor(t0 / p)), 0), min(int(np.ceil(t1 / p)), len(self.ramps))
+        for k in range(first, last):
+            a, b = max(t0, k * p) - k * p, min(t1, (k + 1) * p) - k * p
+            if b <= a:
+                continue
+            v0, v1 = self.ramps[k]
+            out += v0 * (b - a) + (v1 - v0) * (b * b - a * a) / (2 * p)
+        return out
+
+
+def pulse(goal: float, acceleration: float, velocity: float, period: float) -> list[float]:
+    """End velocities, one per frame period, of a move by ``goal`` that starts and ends at rest
+    within the limits: a ramp up over ``n`` periods, ``h`` periods at the peak, a ramp down
+    (displacement ``peak * period * (n + h)``)."""
+    n = 1 if not np.isfinite(acceleration) else \
+        max(int(np.ceil(np.sqrt(goal / (acceleration * period ** 2)))), 1)
+    h = 0
+    if goal / (n * period) > velocity:
+        n = 1 if not np.isfinite(acceleration) else \
+            max(int(np.ceil(velocity / (acceleration * period))), 1)
+        h = max(int(np.ceil(goal / (velocity * period) - n)), 0)
+    peak = goal / ((n + h) * period)
+    return [peak * i / n for i in range(1, n + 1)] + [peak] * h + \
+        [peak * (n - i) / n for i in range(1, n + 1)]
+
+
+class ContinuousController:
+    """Runs broyden in time, yielding a :class:`~uvs.records.Move` per frame (kind ``pulse``
+    while calibrating, ``frame`` after, ``rest`` for the noise samples at the start)."""
+
+    def __init__(self, measure: Callable[[], Measurement],
+                 actuate: Callable[[np.ndarray], object], actuators: Actuators,
+                 config: ServoConfig, layout: FeatureLayout | None = None):
+        self._measure, self._actuate = measure, actuate
+        self.actuators, self.config, self.layout = actuators, config, layout
+        m = actuators.count
+        self.period = 1.0 / config.rate
+        limits = StepLimits(actuators, config)
+        self.perturbation = limits.perturbation
+        # without robot.dynamics the step limits bound a frame period's motion
+        vmax = np.asarray(config.max_velocity, float) if config.max_velocity else \
+            limits.current / self.period
+        amax = np.asarray(config.max_acceleration, float) if config.max_acceleration else \
+            np.full(m, np.inf)
+        self.motion = Motion(m, self.period, np.minimum(vmax, limits.current / self.period),
+                             amax)
+        self.delay = config.latency * self.period + 0.5 * config.exposure  # exposure to now
+        self.frames = 0  # frames sent (periods elapsed)
+        self.moves = 0
+        self.jacobian: np.ndarray | None = None
+        self.drift: np.ndarray | None = None  # the target's motion term of omega per second
+        self.last = Measurement(omega=np.zeros(0))
+        self.noise_norm = 0.0
+        self.tolerance = config.tolerance
+        self.best_norm, self.best_move = np.inf, 0
+        self.outcome: Outcome | None = None
+        self.rejected = 0
+        self._anchor: tuple[np.ndarray, float] = (np.zeros(0), 0.0)  # the secant's start
+
+    # -- the clock --------------------------------------------------------------------------
+    @property
+    def now(self) -> float:
+        return self.frames * self.period
+
+    def exposed(self) -> float:
+        """When the frame in hand was exposed (its middle), in seconds from the start."""
+        return self.now - self.delay
+
+    def norm(self) -> float:
+        return float(np.linalg.norm(self.last.omega))
+
+    def _frame(self, wanted: np.ndarray, kind: str, axis: int | None = None,
+               note: str = "") -> Iterator[Move]:
+        """Send the velocity for one frame period, take the next frame, record it."""
+        if self.frames >= self.config.max_moves:
+            self.outcome = Outcome("max_moves", f"frame budget of {self.config.max_moves} spent "
+                                   f"at |omega| = {self.norm():.3g}", self.moves, self.norm(),
+                                   self.best_norm, self.best_move, self.frames)
+            raise _End
+        end = self.motion.shape(wanted)
+        displacement = self.motion.commit(end)
+        self._actuate(end)
+        self.frames += 1
+        self.moves += 1
+        meas = self._measure()
+        if not meas or not np.all(np.isfinite(meas.omega)):
+            self.last = meas if meas else Measurement(np.full_like(self.last.omega, np.nan),
+                                                      ok=False, reason=meas.reason)
+            yield self._record(displacement, kind, axis, meas.reason or "omega not finite")
+            self.outcome = Outcome("lost" if not meas else "diverged",
+                                   f"frame {self.frames}: {meas.reason or 'omega not finite'}",
+                                   self.moves, float("nan"), self.best_norm, self.best_move,
+                                   self.frames)
+            raise _End
+        self.last = meas
+        if self.norm() < self.best_norm:
+            self.best_norm, self.best_move = self.norm(), self.moves
+        yield self._record(displacement, kind, axis, note)
+
+    def _record(self, displacement: np.ndarray, kind: str, axis: int | None,
+                note: str) -> Move:
+        jac = None if self.jacobian is None else self.jacobian.copy()
+        return Move(move=self.moves, kind=kind, command=displacement.copy(),
+                    omega=self.last.omega.copy(), step_limit=self.motion.vmax * self.period,
+                    axis=axis, jacobian=jac,
+                    jacobian_axes=tuple(range(self.actuators.count)) if jac is not None else (),
+                    updated_column=-1 if kind == "frame" and jac is not None else axis,
+                    note=note, time=self.now)
+
+    # -- the run ------------------------------------------------------------------------------
+    def run(self) -> Iterator[Move]:
+        try:
+            yield from self._run()
+        except _End:
+            pass
+        if self.outcome is None:  # pragma: no cover - every path sets it
+            self.outcome = Outcome("interrupted", "", self.moves, self.norm())
+
+    def _run(self) -> Iterator[Move]:
+        cfg = self.config
+        m = self.actuators.count
+        first = self._measure()
+        if not first:
+            self.outcome = Outcome("lost", f"before the first frame: {first.reason}", 0,
+                                   float("nan"))
+            return
+        self.last = first
+        if self.layout is None:
+            self.layout = FeatureLayout.affine_for(first.omega.size)
+        yield Move(move=0, kind="start", command=np.zeros(m), omega=first.omega.copy(),
+                   step_limit=self.motion.vmax * self.period, time=0.0)
+        samples = [first.omega]
+        for _ in range(max(cfg.noise_samples - 1, 0)):
+            yield from self._frame(np.zeros(m), "rest", note="noise sample at rest")
+            samples.append(self.last.omega)
+        floor = noise.measure_noise(samples, cfg.tolerance)
+        self.noise_norm = floor.norm
+        self.tolerance = max(cfg.tolerance, 2.0 * floor.norm)
+        self.omega0 = max(self.norm(), 1e-12)
+        if self.norm() < self.tolerance:
+            self.outcome = Outcome("converged", f"the start is already within tolerance: "
+                                   f"|omega| = {self.norm():.3g}; no motion made", self.moves,
+                                   self.norm(), self.norm(), 0, self.frames)
+            return
+        estimate = cfg.target_motion == "estimate"
+        self.drift = np.zeros(first.omega.size) if estimate else None
+        yield from self._pulses()
+        self._anchor = (self.last.omega, self.exposed())
+        gain = GAIN * (cfg.gain if cfg.gain is not None else 1.0)
+        scale = self.perturbation
+        held = 0
+        while True:
+            before, seen = self.last.omega, self.exposed()
+            jac = self.jacobian
+            assert jac is not None
+            omega = before
+            if cfg.latency_compensation:  # where omega is now, not where it was seen
+                omega = before + jac @ self.motion.between(seen, self.now) \
+                    + (0.0 if self.drift is None else self.drift * (self.now - seen))
+            wanted = gain * noise.solve(jac, omega, scale, self.noise_norm)
+            if self.drift is not None:
+                wanted = wanted + noise.solve(jac, self.drift, scale, self.noise_norm)
+            yield from self._frame(wanted, "frame")
+            self._secant()
+            if self.norm() < self.tolerance:
+                held += 1
+                if held > cfg.latency and self.drift is None:
+                    self.outcome = Outcome("converged", f"|omega| = {self.norm():.3g} < "
+                                           f"{self.tolerance:.3g}", self.moves, self.norm(),
+                                           self.best_norm, self.best_move, self.frames)
+                    return
+            else:
+                held = 0
+            if self.norm() > cfg.divergence_factor * self.omega0:
+                self.outcome = Outcome("diverged", f"|omega| = {self.norm():.3g}, over "
+                                       f"{cfg.divergence_factor:g} times the start's",
+                                       self.moves, self.norm(), self.best_norm,
+                                       self.best_move, self.frames)
+                return
+            if self.rejected >= 3 or np.linalg.cond(jac * scale) > cfg.condition_max:
+                yield from self._pulses()
+                self._anchor = (self.last.omega, self.exposed())
+
+    def _secant(self) -> None:
+        """Broyden's update over the change from the frame of the last update (the anchor) to
+        the one in hand, against the motion made between their exposures (and, for the
+        target's own motion, the seconds between them), once that motion or time is long
+        enough (SECANT_UNIT, WINDOW)."""
+        jac = self.jacobian
+        assert jac is not None
+        before, seen = self._anchor
+        now = self.exposed()
+        step = self.motion.between(seen, now)
+        scale = self.perturbation
+        unit = step / scale
+        elapsed = now - seen
+        if float(np.linalg.norm(unit)) < SECANT_UNIT and \
+                (self.drift is None or elapsed < WINDOW):
+            return
+        self._anchor = (self.last.omega, now)
+        change = self.last.omega - before
+        residual = change - jac @ step
+        if self.drift is not None:
+            residual = residual - self.drift * elapsed
+            size = max(float(np.linalg.norm(change)), float(np.linalg.norm(self.drift))
+                       * elapsed)
+        else:
+            size = float(np.linalg.norm(change))
+            if float(unit @ unit) < 1e-6 or \
+                    np.linalg.norm(jac @ step) < noise.NOISE_MARGIN * self.noise_norm:
+                return
+        if np.linalg.norm(residual) > REJECT_RATIO * size:
+            self.rejected += 1
+            return
+        self.rejected = 0
+        if self.drift is None:
+            jac += np.outer(residual, unit / scale) / float(unit @ unit)
+            return
+        # the augmented secant of [J, b] against [s / scale, seconds]: a second of the
+        # target's motion weighs as a perturbation size of the robot's
+        weight = float(unit @ unit) + elapsed ** 2
+        jac += np.outer(residual, unit / scale) / weight
+        self.drift += residual * (elapsed / weight)
+
+    def _pulses(self) -> Iterator[Move]:
+        """The calibration sweep in time: each axis in turn moved by its perturbation size in
+        a velocity pulse, brought to rest, and held until a frame exposed after the pulse
+        comes; the column is omega's change over the motion made (net of the target's)."""
+        m = self.actuators.count
+        jac = np.zeros((self.last.omega.size, m)) if self.jacobian is None else self.jacobian
+        self.jacobian = jac
+        scale = float(np.clip(self.norm() / self.omega0, self.config.min_perturbation, 1.0))
+        for j in range(m):
+            before, seen = self.last.omega, self.exposed()
+            for speed in pulse(self.perturbation[j] * scale, self.motion.amax[j],
+                               self.motion.vmax[j], self.period):
+                wanted = np.zeros(m)
+                wanted[j] = speed
+                yield from self._frame(wanted, "pulse", axis=j)
+            while np.any(self.motion.between(self.exposed(), self.now)):  # a frame after it
+                yield from self._frame(np.zeros(m), "pulse", axis=j, note="at rest")
+            step = self.motion.between(seen, self.exposed())
+            change = self.last.omega - before
+            if self.drift is not None:
+                change = change - self.drift * (self.exposed() - seen)
+            if abs(step[j]) > 0:
+                jac[:, j] = change / step[j]
