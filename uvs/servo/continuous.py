@@ -37,6 +37,7 @@ class _End(Exception):
 
 
 GAIN = 2.0  # per second: the error's correction, -GAIN pinv(L) omega (times servo.gain)
+FIXATION_GAIN = 4.0  # per second: the fixation error's decay, with servo.fixation
 REJECT_RATIO = 5.0  # a residual this many times its change: not used (as broyden's)
 # The secant update waits until the motion since its last update is this long (in
 # perturbation sizes; one frame's motion is a few hundredths), or, tracking a moving target,
@@ -131,6 +132,10 @@ class ContinuousController:
         self.best_norm, self.best_move = np.inf, 0
         self.outcome: Outcome | None = None
         self.rejected = 0
+        # servo.fixation: the two fixation axes hold the landmarks' centroid (the first two
+        # candidates where the robot names more)
+        self.fixation_axes: tuple[int, ...] = tuple(actuators.fixation_axes[:2]) \
+            if config.fixation and actuators.fixation_axes else ()
         self._anchor: tuple[np.ndarray, float] = (np.zeros(0), 0.0)  # the secant's start
 
     # -- the clock --------------------------------------------------------------------------
@@ -233,10 +238,7 @@ class ContinuousController:
             if cfg.latency_compensation:  # where omega is now, not where it was seen
                 omega = before + jac @ self.motion.between(seen, self.now) \
                     + (0.0 if self.drift is None else self.drift * (self.now - seen))
-            wanted = gain * noise.solve(jac, omega, scale, self.noise_norm)
-            if self.drift is not None:
-                wanted = wanted + noise.solve(jac, self.drift, scale, self.noise_norm)
-            yield from self._frame(wanted, "frame")
+            yield from self._frame(self._velocity(jac, omega, gain), "frame")
             self._secant()
             if self.norm() < self.tolerance:
                 held += 1
@@ -256,6 +258,35 @@ class ContinuousController:
             if self.rejected >= 3 or np.linalg.cond(jac * scale) > cfg.condition_max:
                 yield from self._pulses()
                 self._anchor = (self.last.omega, self.exposed())
+
+    def _velocity(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:
+        """``-gain pinv(L) omega``, and ``-pinv(L) b`` following the target; with fixation
+        the first two fixation axes hold the landmarks' centroid (its error falls at
+        FIXATION_GAIN, through their columns of the estimate, against what the other axes do
+        to it) and the others servo the rows but tx, ty."""
+        scale, drift, lay = self.perturbation, self.drift, self.layout
+        fix = self.fixation_axes
+        if not fix or lay is None:
+            wanted = gain * noise.solve(jac, omega, scale, self.noise_norm)
+            if drift is not None:
+                wanted = wanted + noise.solve(jac, drift, scale, self.noise_norm)
+            return wanted
+        axes = [j for j in range(self.actuators.count) if j not in fix]
+        rows = lay.servoed_rows(True)
+        servo = jac[np.ix_(rows, axes)]
+        v = gain * noise.solve(servo, omega[rows], scale[axes], self.noise_norm)
+        if drift is not None:
+            v = v + noise.solve(servo, drift[rows], scale[axes], self.noise_norm)
+        tx, ty = lay.fixation_rows
+        centre = np.vstack([jac[tx].mean(axis=0), jac[ty].mean(axis=0)])  # (2, m)
+        error = FIXATION_GAIN * lay.fixation_error(omega) + centre[:, axes] @ v
+        if drift is not None:
+            error = error + lay.fixation_error(drift)
+        out = np.zeros(self.actuators.count)
+        out[axes] = v
+        out[list(fix)] = noise.solve(centre[:, list(fix)], error, scale[list(fix)],
+                                     self.noise_norm)
+        return out
 
     def _secant(self) -> None:
         """Broyden's update over the change from the frame of the last update (the anchor) to
