@@ -30,6 +30,7 @@ nav:
   - Realistic scenes: scenes.md
   - Noise: noise.md
   - Arms: arms.md
+  - Servoing in time: time.md
   - Movement fields: quiver.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md

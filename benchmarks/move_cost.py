@@ -5,6 +5,11 @@ including the run's final flush and summary); issue 4 asks for at most a third.
 
     python benchmarks/move_cost.py [--spec experiments/fig3a.yaml] [--repeats 5]
                                    [--peer /tmp/mvtb/bin/python] [--live]
+                                   [--methods broyden] [--compare experiments/X.yaml]
+
+``--compare`` times a second spec interleaved with the first (a continuous-timing spec's
+frames against the look-then-move moves of its scene, say) and prints the ratio of a frame's
+cost to a move's, for each method.
 
 ``--peer`` names a Python with machinevision-toolbox-python (benchmarks/peer_ibvs.py): one
 step of Corke's IBVS is timed between this benchmark's own repeats, and each method's logged
@@ -69,6 +74,25 @@ def peer_step_ms(python: str) -> float:
     return float(out.stdout.strip())
 
 
+def compare(args) -> None:
+    """Both specs' logged moves (frames), interleaved, and the cost ratio per method."""
+    specs = [load_spec(args.spec), load_spec(args.compare)]
+    print(f"{'method':13} {'spec':28} {'moves':>6} {'ms a move':>9}   (medians of "
+          f"{args.repeats} runs, interleaved)")
+    for method in args.methods.split(","):
+        ms: list[list[float]] = [[], []]
+        moves = [0, 0]
+        for _ in range(args.repeats):
+            for k, (spec, text) in enumerate(specs):
+                row = once(spec, text, method)
+                ms[k].append(1e3 / row["moves_per_s"])
+                moves[k] = int(row["moves"])
+        for k, (spec, _text) in enumerate(specs):
+            print(f"{method:13} {spec.name:28} {moves[k]:6d} {statistics.median(ms[k]):9.3f}")
+        print(f"{'':13} {specs[1][0].name} / {specs[0][0].name}: "
+              f"{statistics.median(ms[1]) / statistics.median(ms[0]):.3f}x a move's cost")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--spec", default=str(ROOT / "experiments/fig3a.yaml"))
@@ -80,7 +104,13 @@ def main() -> None:
                          "with the ratio of a logged move's cost")
     ap.add_argument("--live", action="store_true",
                     help="also serve every run live (uvs run --live), no client connected")
+    ap.add_argument("--methods", default="calibration,perturbation,broyden")
+    ap.add_argument("--compare", default=None,
+                    help="a second spec timed interleaved with --spec, with the cost ratio")
     args = ap.parse_args()
+    if args.compare:
+        compare(args)
+        return
     live = None
     if args.live:
         from uvs.log.live import LiveServer
@@ -99,7 +129,7 @@ def main() -> None:
     peer_ms: list[float] = []
     ratios = {}
     kinds = {"on": [True], "off": [False], "compare": [True, False]}[args.annotations]
-    for method in ("calibration", "perturbation", "broyden"):
+    for method in args.methods.split(","):
         rows: dict[bool, list[dict[str, float]]] = {k: [] for k in kinds}
         for _ in range(args.repeats):
             for annotate in kinds:  # interleaved: both see the same drift of the machine
