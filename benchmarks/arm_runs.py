@@ -2,6 +2,7 @@
 of the arm page (docs/arms.md).
 
     python benchmarks/arm_runs.py [--specs experiments/fig4.yaml,...] [--methods broyden,...]
+                                  [--report docs/reports/scorbot.md]
 
 Prints status, moves, position error (in the spec's length unit and as a share of the
 start-target distance) and orientation error per spec and method. Noise-free runs from the
@@ -11,8 +12,10 @@ spec's own start: one run each is the figure.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+from uvs.bench.published import argv, write_report
 from uvs.bench.trials import with_method
 from uvs.runs.run import run_spec
 from uvs.spec.schema import load_spec
@@ -27,16 +30,25 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--specs", default=SCORBOT)
     ap.add_argument("--methods", default="broyden,calibration,perturbation")
+    ap.add_argument("--report", help="also write the table as a Markdown report (.md)")
     args = ap.parse_args()
-    print("| spec | method | status | moves | position error | / distance | orientation (deg) |")
-    print("|" + " --- |" * 7)
+    lines = ["| spec | method | status | moves | position error | / distance "
+             "| orientation (deg) |", "|" + " --- |" * 7]
+    print("\n".join(lines))
+    seeds = []
     for path in args.specs.split(","):
         spec, _ = load_spec(ROOT / path)
+        seeds.append(f"{spec.seed} ({spec.name})")
         for method in args.methods.split(","):
             r = run_spec(with_method(spec, method))
-            print(f"| {spec.name} | {method} | {r.outcome.status} | {r.outcome.moves} | "
-                  f"{r.position_error:.3g} | {100 * r.position_error / r.start_distance:.3g}% "
-                  f"| {r.orientation_error:.3g} |", flush=True)
+            lines.append(f"| {spec.name} | {method} | {r.outcome.status} | {r.outcome.moves} | "
+                         f"{r.position_error:.3g} | "
+                         f"{100 * r.position_error / r.start_distance:.3g}% "
+                         f"| {r.orientation_error:.3g} |")
+            print(lines[-1], flush=True)
+    if args.report:
+        write_report(args.report, argv(sys.argv[0], sys.argv[1:]), ", ".join(seeds),
+                     "\n".join(lines))
 
 
 if __name__ == "__main__":

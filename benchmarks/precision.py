@@ -3,13 +3,16 @@ points; prints the moves per method and the worst pose error over the methods (t
 docs/servo.md, "Precision"; tests/test_servo_methods.py::test_no_precision_floor asserts it).
 
     python benchmarks/precision.py [--tolerance 1e-8] [--spec experiments/fig3a.yaml ...]
+                                   [--report docs/reports/precision.md]
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+from uvs.bench.published import argv, write_report
 from uvs.bench.trials import with_method
 from uvs.runs.run import run_spec
 from uvs.spec.schema import load_spec
@@ -24,11 +27,15 @@ def main() -> None:
         str(ROOT / f"experiments/{name}.yaml")
         for name in ("fig3a", "fig3b", "fig3-two-landmarks")])
     ap.add_argument("--tolerance", type=float, default=1e-8)
+    ap.add_argument("--report", help="also write the table as a Markdown report (.md)")
     args = ap.parse_args()
-    print("| spec | " + " | ".join(f"{m} moves" for m in METHODS) + " | worst pose error |")
-    print("| --- | " + " | ".join("---" for _ in METHODS) + " | --- |")
+    lines = ["| spec | " + " | ".join(f"{m} moves" for m in METHODS) + " | worst pose error |",
+             "| --- | " + " | ".join("---" for _ in METHODS) + " | --- |"]
+    print("\n".join(lines))
+    seeds = []
     for path in args.spec:
         spec, _ = load_spec(path)
+        seeds.append(f"{spec.seed} ({spec.name})")
         moves, position, orientation = [], 0.0, 0.0
         for method in METHODS:
             result = run_spec(with_method(spec, method, tolerance=args.tolerance))
@@ -36,8 +43,12 @@ def main() -> None:
             moves.append(f"{o.moves}" + ("" if o.status == "converged" else f" ({o.status})"))
             position = max(position, result.position_error / result.start_distance)
             orientation = max(orientation, result.orientation_error)
-        print(f"| {spec.name} | " + " | ".join(moves)
-              + f" | {position:.2g} of the distance, {orientation:.2g} deg |")
+        lines.append(f"| {spec.name} | " + " | ".join(moves)
+                     + f" | {position:.2g} of the distance, {orientation:.2g} deg |")
+        print(lines[-1], flush=True)
+    if args.report:
+        write_report(args.report, argv(sys.argv[0], sys.argv[1:]), ", ".join(seeds),
+                     "\n".join(lines))
 
 
 if __name__ == "__main__":
