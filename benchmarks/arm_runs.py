@@ -12,10 +12,9 @@ spec's own start: one run each is the figure.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from uvs.bench.published import argv, write_report
+from uvs.bench.published import Table
 from uvs.bench.trials import with_method
 from uvs.runs.run import run_spec
 from uvs.spec.schema import load_spec
@@ -32,23 +31,17 @@ def main() -> None:
     ap.add_argument("--methods", default="broyden,calibration,perturbation")
     ap.add_argument("--report", help="also write the table as a Markdown report (.md)")
     args = ap.parse_args()
-    lines = ["| spec | method | status | moves | position error | / distance "
-             "| orientation (deg) |", "|" + " --- |" * 7]
-    print("\n".join(lines))
-    seeds = []
+    table = Table("| spec | method | status | moves | position error | / distance "
+                  "| orientation (deg) |", "|" + " --- |" * 7)
     for path in args.specs.split(","):
         spec, _ = load_spec(ROOT / path)
-        seeds.append(f"{spec.seed} ({spec.name})")
+        table.seeds.append(f"{spec.seed} ({spec.name})")
         for method in args.methods.split(","):
             r = run_spec(with_method(spec, method))
-            lines.append(f"| {spec.name} | {method} | {r.outcome.status} | {r.outcome.moves} | "
-                         f"{r.position_error:.3g} | "
-                         f"{100 * r.position_error / r.start_distance:.3g}% "
-                         f"| {r.orientation_error:.3g} |")
-            print(lines[-1], flush=True)
-    if args.report:
-        write_report(args.report, argv(sys.argv[0], sys.argv[1:]), ", ".join(seeds),
-                     "\n".join(lines))
+            table.add(f"| {spec.name} | {method} | {r.outcome.status} | {r.outcome.moves} | "
+                      f"{r.position_error:.3g} | {100 * r.position_error / r.start_distance:.3g}%"
+                      f" | {r.orientation_error:.3g} |")
+    table.report(args.report)
 
 
 if __name__ == "__main__":

@@ -13,10 +13,9 @@ orientation error per scene, method and tolerance. Noise-free runs: one run each
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from uvs.bench.published import argv, write_report
+from uvs.bench.published import Table
 from uvs.bench.trials import run_baseline, with_method
 from uvs.runs.run import run_spec
 from uvs.spec.schema import load_spec, with_appearance
@@ -37,13 +36,11 @@ def main() -> None:
     ap.add_argument("--methods", default=",".join(METHODS))
     ap.add_argument("--report", help="also write the table as a Markdown report (.md)")
     args = ap.parse_args()
-    lines = ["| scene | method | tolerance | status | moves | path ratio | pos. err / distance "
-             "| ori. err (deg) |", "|" + " --- |" * 8]
-    print("\n".join(lines))
-    seeds = []
+    table = Table("| scene | method | tolerance | status | moves | path ratio | pos. err / "
+                  "distance | ori. err (deg) |", "|" + " --- |" * 8)
     for path in args.specs.split(","):
         spec, _ = load_spec(ROOT / path)
-        seeds.append(f"{spec.seed} ({spec.name})")
+        table.seeds.append(f"{spec.seed} ({spec.name})")
         spec = with_appearance(spec, args.appearance)
         if args.field_of_view:
             spec = spec.model_copy(update={"camera": spec.camera.model_copy(
@@ -56,15 +53,12 @@ def main() -> None:
                 else:
                     result = run_spec(tuned)
                 label = "ibvs (calibrated)" if method == "ibvs" else method
-                lines.append(f"| {spec.name} | {label} | {tolerance:g} | "
-                             f"{result.outcome.status} | {result.outcome.moves} | "
-                             f"{result.path_ratio:.3f} | "
-                             f"{result.position_error / result.start_distance:.2e} | "
-                             f"{result.orientation_error:.3g} |")
-                print(lines[-1], flush=True)
-    if args.report:
-        write_report(args.report, argv(sys.argv[0], sys.argv[1:]), ", ".join(seeds),
-                     "\n".join(lines))
+                table.add(f"| {spec.name} | {label} | {tolerance:g} | "
+                          f"{result.outcome.status} | {result.outcome.moves} | "
+                          f"{result.path_ratio:.3f} | "
+                          f"{result.position_error / result.start_distance:.2e} | "
+                          f"{result.orientation_error:.3g} |")
+    table.report(args.report)
 
 
 if __name__ == "__main__":

@@ -9,10 +9,9 @@ docs/servo.md, "Precision"; tests/test_servo_methods.py::test_no_precision_floor
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from uvs.bench.published import argv, write_report
+from uvs.bench.published import Table
 from uvs.bench.trials import with_method
 from uvs.runs.run import run_spec
 from uvs.spec.schema import load_spec
@@ -29,13 +28,12 @@ def main() -> None:
     ap.add_argument("--tolerance", type=float, default=1e-8)
     ap.add_argument("--report", help="also write the table as a Markdown report (.md)")
     args = ap.parse_args()
-    lines = ["| spec | " + " | ".join(f"{m} moves" for m in METHODS) + " | worst pose error |",
-             "| --- | " + " | ".join("---" for _ in METHODS) + " | --- |"]
-    print("\n".join(lines))
-    seeds = []
+    table = Table("| spec | " + " | ".join(f"{m} moves" for m in METHODS)
+                  + " | worst pose error |", "| --- | " + " | ".join("---" for _ in METHODS)
+                  + " | --- |")
     for path in args.spec:
         spec, _ = load_spec(path)
-        seeds.append(f"{spec.seed} ({spec.name})")
+        table.seeds.append(f"{spec.seed} ({spec.name})")
         moves, position, orientation = [], 0.0, 0.0
         for method in METHODS:
             result = run_spec(with_method(spec, method, tolerance=args.tolerance))
@@ -43,12 +41,9 @@ def main() -> None:
             moves.append(f"{o.moves}" + ("" if o.status == "converged" else f" ({o.status})"))
             position = max(position, result.position_error / result.start_distance)
             orientation = max(orientation, result.orientation_error)
-        lines.append(f"| {spec.name} | " + " | ".join(moves)
-                     + f" | {position:.2g} of the distance, {orientation:.2g} deg |")
-        print(lines[-1], flush=True)
-    if args.report:
-        write_report(args.report, argv(sys.argv[0], sys.argv[1:]), ", ".join(seeds),
-                     "\n".join(lines))
+        table.add(f"| {spec.name} | " + " | ".join(moves)
+                  + f" | {position:.2g} of the distance, {orientation:.2g} deg |")
+    table.report(args.report)
 
 
 if __name__ == "__main__":

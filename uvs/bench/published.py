@@ -80,3 +80,25 @@ def argv(program: str, args: list[str]) -> list[str]:
             program = str(path)
         return ["python", program, *args]
     return ["uvs", *args]
+
+
+class Table:
+    """A benchmark script's Markdown table: each row printed as it is measured, and the whole
+    written as a report of the script's own command line when ``--report`` asks for one."""
+
+    def __init__(self, *head: str):
+        self.lines = list(head)
+        self.seeds: list[str] = []
+        print("\n".join(self.lines), flush=True)
+
+    def add(self, line: str) -> None:
+        self.lines.append(line)
+        print(line, flush=True)
+
+    def report(self, path: str | None) -> None:
+        """Write the table to ``path`` (none: nothing) as the report of ``sys.argv``."""
+        import sys
+
+        if path:
+            write_report(path, argv(sys.argv[0], sys.argv[1:]), ", ".join(self.seeds),
+                         "\n".join(self.lines))

@@ -271,7 +271,7 @@ class ContinuousController:
             if drift is not None:
                 wanted = wanted + noise.solve(jac, drift, scale, self.noise_norm)
             return wanted
-        axes = [j for j in range(self.actuators.count) if j not in fix]
+        axes = np.array([j for j in range(self.actuators.count) if j not in fix], int)
         rows = lay.servoed_rows(True)
         servo = jac[np.ix_(rows, axes)]
         v = gain * noise.solve(servo, omega[rows], scale[axes], self.noise_norm)
