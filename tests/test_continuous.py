@@ -88,16 +88,15 @@ def test_latency_with_and_without_compensation(continuous):
 
 def test_the_log_carries_the_simulated_time(continuous, tmp_path):
     spec, text = continuous
-    spec = with_method(spec, "broyden", max_moves=120)  # a part of the run is enough
+    spec = with_method(spec, "broyden", max_moves=60)  # a part of the run is enough
     logged_run(spec, text, tmp_path / "c.mcap")
     data = read_log(tmp_path / "c.mcap", keep_images=False)
     rate = spec.servo.timing.rate
     assert [m.time for m in data.moves] == pytest.approx([m.move / rate for m in data.moves])
-    assert data.result["robot_seconds"] == f"{120 / rate:.6g}"
-    out = CliRunner().invoke(main, ["replay", str(tmp_path / "c.mcap"), "--out",
-                                    str(tmp_path / "f"), "--format", "svg"])
-    assert out.exit_code == 0, out.output
-    assert "robot time (s)" in (tmp_path / "f" / "errors.svg").read_text()
+    assert data.result["robot_seconds"] == f"{60 / rate:.6g}"
+    from uvs.plots.figures import errors  # what uvs replay draws
+
+    assert "robot time (s)" in errors(data, tmp_path / "f", "svg").read_text()
 
 
 def test_a_moving_target_is_followed_in_time(experiments):

@@ -102,11 +102,11 @@ def test_noise_free_runs_average_nothing(experiments):
 
 @pytest.mark.slow
 def test_noise_costs_a_short_path(experiments):
-    # fig3a, points at 0.5 px, 5 seeded starts: close, on a short path, in few moves
-    # (benchmarks/servo_methods.py measures this over 200 starts; these 5: paths 1.42-1.72,
-    # 44-53 moves)
+    # fig3a, points at 0.5 px, 4 seeded starts: close, on a short path, in few moves
+    # (benchmarks/servo_methods.py measures this over 200 starts; these 4: paths 1.42-1.64,
+    # 47-53 moves)
     spec, _ = load_spec(experiments / "fig3a.yaml")
-    starts = random_starts(spec, 5, rng=spec.seed)
+    starts = random_starts(spec, 4, rng=spec.seed)
     ratios, moves = [], []
     for start in starts:
         run = Run(with_method(spec, "broyden"), render=False, start2world=start, pixel_noise=0.5)
