@@ -78,8 +78,9 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False,
     if moving:
         head += ["steady pos. err", "steady ori. err (deg)"]
     timed = any(np.isfinite(t.seconds) for t in trials)
-    if timed:  # continuous timing: the robot time a run took
-        head.insert(head.index("median frames") + 1, "median robot s")
+    at = head.index("median frames") + 1  # continuous timing: the robot time a run took
+    if timed:
+        head.insert(at, "median robot s")
     swept = any(t.sweep for t in trials)
     if swept:  # how much of the image a landmark fills at the target, per variant
         head.insert(1, "target fill")
@@ -101,7 +102,7 @@ def table(trials: list[Trial], moving: bool = False, markdown: bool = False,
         if moving:
             row += [f"{s['steady_position_error']:.3g}", f"{s['steady_orientation_error']:.3g}"]
         if timed:
-            row.insert(7, f"{s.get('median_seconds', float('nan')):.2f}")
+            row.insert(at, f"{s.get('median_seconds', float('nan')):.2f}")
         if swept:
             row.insert(1, f"{100 * ts[0].target_fill:.0f}%")
         rows.append(row)

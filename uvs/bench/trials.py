@@ -19,7 +19,7 @@ from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.runs.run import Run, run_spec
 from uvs.spec.schema import Spec
 from uvs.world.camera import project
-from uvs.world.landmarks import carry
+from uvs.world.landmarks import carry, centroid
 from uvs.world.visibility import unseen
 
 METHODS = ("perturbation", "calibration", "broyden", "ibvs")
@@ -67,7 +67,7 @@ def random_starts(spec: Spec, count: int, box: float | None = None, aim: float |
     roll = region.roll if roll is None else roll
     gen = np.random.default_rng(rng)
     landmarks = spec.landmark_objects()
-    centre = np.mean([lm.world_vertices().mean(axis=0) for lm in landmarks], axis=0)
+    centre = centroid(landmarks)
     target = spec.cam2world("target")[:3, 3]
     intr = spec.intrinsics()
     sides = [lm.side(spec.cam2world("target")) for lm in landmarks]

@@ -440,14 +440,10 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
         click.echo(f"data: {data_path}")
     if report_path:
         from uvs.bench.published import argv, write_report
+        from uvs.runs.quiver import shares_table
 
-        rows = ["| camera z | positions | commanding a movement away from the target |",
-                "| --- | --- | --- |"]
-        rows += [f"| {depth:g} | {grid * grid} | {100 * share:.1f}% |"
-                 for depth, share in zip(field.depths, fractions, strict=True)]
-        rows += [f"\nLandmark {i}'s weak-perspective ambiguous viewpoint: ({amb[0]:.2f}, "
-                 f"{amb[1]:.2f}, {amb[2]:.2f})." for i, amb in enumerate(result.ambiguous)]
-        write_report(report_path, argv("uvs", sys.argv[1:]), str(loaded.seed), "\n".join(rows))
+        write_report(report_path, argv("uvs", sys.argv[1:]), str(loaded.seed),
+                     shares_table(result, field))
         click.echo(f"report: {report_path}")
     if log_path:
         from uvs.log import FieldLog

@@ -20,7 +20,7 @@ from uvs.runs.run import make_scene
 from uvs.servo.loop import ServoLoop
 from uvs.servo.sweep import calibrate
 from uvs.spec.schema import Spec
-from uvs.world.landmarks import Landmark
+from uvs.world.landmarks import Landmark, centroid
 from uvs.world.sim import Scene
 
 S_PLANE = np.diag([1.0, 1.0, -1.0])
@@ -99,8 +99,7 @@ def depth_problem(spec: Spec, depths: Iterable[float]) -> str | None:
 
 def grid_poses(spec: Spec, field: FieldSpec) -> list[tuple[tuple[int, int, int], np.ndarray]]:
     target = spec.cam2world("target")
-    centre = np.mean([lm.world_vertices().mean(axis=0) for lm in spec.landmark_objects()],
-                     axis=0)
+    centre = centroid(spec.landmark_objects())
     xs = np.linspace(-field.extent, field.extent, field.grid) + target[0, 3]
     ys = np.linspace(-field.extent, field.extent, field.grid) + target[1, 3]
     out = []
@@ -212,6 +211,18 @@ def assemble(spec: Spec, field: FieldSpec, samples: list[Sample]) -> Field:
     ambiguous = np.array([ambiguous_pose(target2world, lm)[:3, 3]
                           for lm in spec.landmark_objects()])
     return Field(field, positions, movement, omega_norm, condition, away, target, ambiguous)
+
+
+def shares_table(result: Field, field: FieldSpec) -> str:
+    """Markdown: the share of positions commanding a movement away from the target per depth,
+    and each landmark's ambiguous viewpoint (``uvs quiver --report``)."""
+    rows = ["| camera z | positions | commanding a movement away from the target |",
+            "| --- | --- | --- |"]
+    rows += [f"| {depth:g} | {field.grid * field.grid} | {100 * share:.1f}% |"
+             for depth, share in zip(field.depths, result.away_fraction(), strict=True)]
+    rows += [f"\nLandmark {i}'s weak-perspective ambiguous viewpoint: ({amb[0]:.2f}, "
+             f"{amb[1]:.2f}, {amb[2]:.2f})." for i, amb in enumerate(result.ambiguous)]
+    return "\n".join(rows)
 
 
 def save_data(f: Field, path: str) -> None:

@@ -19,8 +19,8 @@ from uvs.runs.timed import TimedWorld
 from uvs.servo import Controller
 from uvs.servo.continuous import ContinuousController
 from uvs.spec.robot import build_arm
-from uvs.spec.schema import Spec
-from uvs.world.landmarks import carry
+from uvs.spec.schema import Spec, TargetMotionSpec
+from uvs.world.landmarks import carry, centroid
 from uvs.world.render import render_view
 from uvs.world.scene_render import Look
 from uvs.world.sim import Scene
@@ -109,8 +109,7 @@ class Run:
             if spec.servo.fixation_mode == "computed" else None
         self.continuous = spec.servo.timing.mode == "continuous"
         self.world_motion = None if self.continuous else world_motion(spec, self.scene)
-        self._centre = np.mean([lm.world_vertices().mean(axis=0) for lm in self.scene.landmarks],
-                               axis=0)
+        self._centre = centroid(self.scene.landmarks)  # continuous: what a target turns about
         self.controller: Controller | IbvsController | ContinuousController
         if self.continuous:
             timing, dyn = spec.servo.timing, spec.robot.dynamics
@@ -183,9 +182,7 @@ class Run:
         self.scene.tick()
         tm = self.spec.target_motion
         if tm is not None and (np.any(tm.velocity) or np.any(tm.angular_velocity)):
-            step = transform(np.eye(3), self._centre + seconds * np.asarray(tm.velocity, float)) \
-                @ motion(np.zeros(3), seconds * np.asarray(tm.angular_velocity, float)) \
-                @ transform(np.eye(3), -self._centre)
+            step = target_step(tm, self._centre, seconds)
             self.scene.move_landmarks(step)
             self.target2world = step @ self.target2world
 
@@ -314,9 +311,14 @@ def world_motion(spec: Spec, scene: Scene) -> np.ndarray | None:
     tm = spec.target_motion
     if tm is None or not (np.any(tm.velocity) or np.any(tm.angular_velocity)):
         return None
-    centre = np.mean([lm.world_vertices().mean(axis=0) for lm in scene.landmarks], axis=0)
-    rot = motion(np.zeros(3), tm.angular_velocity)
-    return transform(np.eye(3), centre + np.asarray(tm.velocity, float)) @ rot \
+    return target_step(tm, centroid(scene.landmarks))
+
+
+def target_step(tm: TargetMotionSpec, centre: np.ndarray, amount: float = 1.0) -> np.ndarray:
+    """(4, 4) rigid motion of the landmarks over ``amount`` moves (look-then-move) or seconds
+    (continuous timing): rotation about ``centre``, then shift."""
+    rot = motion(np.zeros(3), amount * np.asarray(tm.angular_velocity, float))
+    return transform(np.eye(3), centre + amount * np.asarray(tm.velocity, float)) @ rot \
         @ transform(np.eye(3), -centre)
 
 

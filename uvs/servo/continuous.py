@@ -29,6 +29,7 @@ from uvs.layout import FeatureLayout
 from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo import noise
 from uvs.servo.config import ServoConfig
+from uvs.servo.estimate import dynamic_secant, secant_correction
 from uvs.servo.limits import StepLimits
 
 
@@ -321,13 +322,12 @@ class ContinuousController:
             return
         self.rejected = 0
         if self.drift is None:
-            jac += np.outer(residual, unit / scale) / float(unit @ unit)
+            jac += secant_correction(residual, step, scale)
             return
-        # the augmented secant of [J, b] against [s / scale, seconds]: a second of the
-        # target's motion weighs as a perturbation size of the robot's
-        weight = float(unit @ unit) + elapsed ** 2
-        jac += np.outer(residual, unit / scale) / weight
-        self.drift += residual * (elapsed / weight)
+        # a second of the target's motion weighs as a perturbation size of the robot's
+        d_jac, d_drift = dynamic_secant(residual, step, scale, elapsed)
+        jac += d_jac
+        self.drift += d_drift
 
     def _pulses(self) -> Iterator[Move]:
         """The calibration sweep in time: each axis in turn moved by its perturbation size in

@@ -21,3 +21,16 @@ def secant_correction(residual: np.ndarray, step: np.ndarray,
     """
     unit = step / scale
     return np.outer(residual, unit / scale) / float(unit @ unit)
+
+
+def dynamic_secant(residual: np.ndarray, step: np.ndarray, scale: np.ndarray,
+                   time: float) -> tuple[np.ndarray, np.ndarray]:
+    """The dynamic Broyden correction (Piepmeier, McMurray & Lipkin 2004) to ``J`` and to the
+    target's own motion term ``b`` (omega's change per unit of time), after a move ``step``
+    made in ``time`` whose observed change differs from the predicted ``J step + b time`` by
+    ``residual``: the least change to the augmented ``[J, b]`` (against ``[step / scale,
+    time]``) that reproduces the observed change. A unit of time weighs as one scale unit of
+    motion, so a small move's residual goes mostly to ``b``."""
+    unit = step / scale
+    weight = float(unit @ unit) + time ** 2
+    return np.outer(residual, unit / scale) / weight, residual * (time / weight)

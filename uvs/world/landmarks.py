@@ -37,6 +37,11 @@ class Landmark:
         return 0 if abs(offset) <= 1e-9 * scale else (1 if offset > 0 else -1)
 
 
+def centroid(landmarks) -> np.ndarray:
+    """(3,) mean of the landmarks' vertex centroids in the world (each landmark counts once)."""
+    return np.mean([lm.world_vertices().mean(axis=0) for lm in landmarks], axis=0)
+
+
 def polygon_area(vertices: np.ndarray) -> float:
     """Signed area of a (N, 2) polygon (shoelace)."""
     x, y = vertices[:, 0], vertices[:, 1]

@@ -20,7 +20,7 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.geometry import transform
 from uvs.world.camera import Intrinsics, to_camera
-from uvs.world.landmarks import Landmark
+from uvs.world.landmarks import Landmark, centroid
 from uvs.world.render import coverage, image_polygon
 
 TEXTURE = 1024  # texels a side of the background tile
@@ -129,7 +129,7 @@ class Backdrop:
 def make_backdrop(landmarks: Sequence[Landmark], target2world: np.ndarray, intr: Intrinsics,
                   level: float, contrast: float, scale_px: float, image: str | None,
                   rng: np.random.Generator) -> Backdrop:
-    centre = np.mean([lm.world_vertices().mean(axis=0) for lm in landmarks], axis=0)
+    centre = centroid(landmarks)
     size = max(float(np.ptp(np.vstack([lm.world_vertices() for lm in landmarks]), axis=0).max()),
                1e-6)
     normal = np.mean([lm.normal * lm.side(target2world) for lm in landmarks], axis=0)

@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from uvs.records import Measurement, Move
-from uvs.servo.estimate import secant_correction
+from uvs.servo.estimate import dynamic_secant, secant_correction
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
 from uvs.servo.noise import NOISE_MARGIN
@@ -71,7 +71,7 @@ class Secant:
             change = meas.omega - before - fixing  # the servo axes' part of the change
             unit = step / self.scale
             if self.drift is not None:
-                return self._dynamic(c, jac, change, step, unit)
+                return self._dynamic(c, jac, change, step)
             if float(unit @ unit) < 1e-6:
                 return None
             if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * c.noise_norm:
@@ -86,8 +86,8 @@ class Secant:
 
         return update
 
-    def _dynamic(self, c: ServoLoop, jac: np.ndarray, change: np.ndarray, step: np.ndarray,
-                 unit: np.ndarray) -> int | None:
+    def _dynamic(self, c: ServoLoop, jac: np.ndarray, change: np.ndarray,
+                 step: np.ndarray) -> int | None:
         """The dynamic update of ``jac`` and the drift (:class:`Drift`), with the same
         rejection of a residual out of all proportion to the change."""
         drift = self.drift
@@ -99,9 +99,9 @@ class Secant:
             self.rejected += 1
             return None
         self.rejected = 0
-        weight = float(unit @ unit) + Drift.TIME ** 2
-        jac[:] += np.outer(residual, unit / self.scale) / weight
-        drift.b += residual * (Drift.TIME ** 2 / weight)
+        d_jac, d_drift = dynamic_secant(residual, step, self.scale, Drift.TIME)
+        jac[:] += d_jac
+        drift.b += d_drift
         return -1
 
 
