@@ -144,7 +144,7 @@ def test_the_median_of_mono8_values_is_numpys():
 def test_labels_and_boxes_are_cv2s_with_statistics():
     import cv2
 
-    from uvs.vision.contours import box_of, label
+    from uvs.vision.contours import boxes, label
 
     rng = np.random.default_rng(2)
     for _ in range(10):
@@ -154,5 +154,6 @@ def test_labels_and_boxes_are_cv2s_with_statistics():
         labels, areas = label(mask)
         assert np.array_equal(labels, labels_cv)
         assert np.array_equal(areas, stats[:, cv2.CC_STAT_AREA])
+        found = boxes(labels)
         for i in range(1, n):
-            assert box_of(labels, i) == tuple(stats[i, :4])
+            assert found[i - 1] == tuple(stats[i, :4])

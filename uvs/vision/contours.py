@@ -12,6 +12,7 @@ from functools import cached_property
 
 import cv2
 import numpy as np
+from scipy import ndimage
 from scipy.optimize import linear_sum_assignment
 
 from uvs.errors import TargetViewError
@@ -74,16 +75,18 @@ def frame_size(inset: tuple[int, int, int, int] | None,
 def label(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The 8-connected components of a 0/1 mono8 mask: its labels (0 the background), as
     ``cv2.connectedComponentsWithStats`` gives them, and every label's area (int32, as cv2
-    counts them), without cv2's statistics pass (four times the labelling's cost here); a
-    component's box comes from :func:`box_of` where it is needed."""
+    counts them), without cv2's statistics pass (four times the labelling's cost here); the
+    components' boxes come from :func:`boxes` where they are needed."""
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     return labels, np.bincount(labels.ravel(), minlength=n).astype(np.int32)
 
 
-def box_of(labels: np.ndarray, i: int) -> tuple[int, int, int, int]:
-    """(x, y, width, height) of component ``i``."""
-    x, y, w, h = cv2.boundingRect((labels == i).view(np.uint8))
-    return int(x), int(y), int(w), int(h)
+def boxes(labels: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """(x, y, width, height) of every component (index ``i - 1`` for label ``i``), in one pass
+    over the labels (as cv2's statistics give them)."""
+    return [(0, 0, 0, 0) if s is None else
+            (s[1].start, s[0].start, s[1].stop - s[1].start, s[0].stop - s[0].start)
+            for s in ndimage.find_objects(labels)]
 
 
 def extract_regions(image: np.ndarray, count: int,
@@ -128,8 +131,9 @@ def _regions(image: np.ndarray, count: int, inset: tuple[int, int, int, int] | N
     frame = inset or (0, 0, w, h)
     kernel = np.ones((2 * MARGIN + 1, 2 * MARGIN + 1), np.uint8)
     out = []
+    found = boxes(labels) if order else []
     for i in order:
-        cx, cy, cw, ch = box_of(labels, i)
+        cx, cy, cw, ch = found[i - 1]
         x0, y0 = max(x + cx - MARGIN, 0), max(y + cy - MARGIN, 0)
         x1, y1 = min(x + cx + cw + MARGIN, w), min(y + cy + ch + MARGIN, h)
         local = np.zeros((y1 - y0, x1 - x0), np.uint8)

@@ -29,7 +29,7 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
-from uvs.vision.contours import Region, box_of, corners, frame_size, label
+from uvs.vision.contours import Region, boxes, corners, frame_size, label
 from uvs.vision.moments import AffineEstimate, affine_from_moments, image_moments
 from uvs.vision.outline import iso_outline
 
@@ -114,8 +114,9 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
     out = []
     fits = (sizes >= max(MIN_AREA, areas[0])) & (sizes <= areas[1])
     fits[0] = False  # the background
+    found = boxes(labels) if fits.any() else []
     for i in np.flatnonzero(fits):
-        cx, cy, cw, ch = box_of(labels, int(i))
+        cx, cy, cw, ch = found[i - 1]
         pad = 2 * EDGE + 1
         bx0, by0 = max(cx - pad, 0), max(cy - pad, 0)
         bx1, by1 = min(cx + cw + pad, w), min(cy + ch + pad, h)

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from uvs.world.render import grey
+
 Box = tuple[int, int, int, int]  # x0, y0, x1, y1 on the canvas, exclusive ends
 
 
@@ -139,10 +141,7 @@ class Frames:
         rx, ry = clean.region[:2]
         src = clean.image[y0 - ry:y1 - ry, x0 - rx:x1 - rx]
         std = self.grey_noise if std is None else std
-        level = np.zeros(src.shape, np.float32)
-        if std > 0:  # OpenCV's normal draw, four times numpy's here, seeded from ``rng``
-            cv2.setRNGSeed(int(rng.integers(2**31 - 1)))
-            cv2.randn(level, np.array([0.0]), np.array([std]))
+        level = grey(src.shape, std, rng) if std > 0 else np.zeros(src.shape, np.float32)
         if clean.exact:
             level += src
         else:

@@ -188,10 +188,16 @@ def degrade(image: np.ndarray, blur: float = 0.0, grey_noise: float = 0.0,
     if blur > 0:
         out = cv2.GaussianBlur(out, (0, 0), blur)
     if grey_noise > 0:
-        # cv2.randn is ten times faster than numpy's normal here; seeded from rng each call
-        gen = np.random.default_rng(rng)
-        cv2.setRNGSeed(int(gen.integers(2**31 - 1)))
-        noise = np.empty(out.shape, np.int16)
-        cv2.randn(noise, np.array([0.0]), np.array([grey_noise]))
+        noise = grey(out.shape, grey_noise, np.random.default_rng(rng), np.int16)
         out = np.clip(out.astype(np.int16) + noise, 0, 255).astype(np.uint8)
     return out
+
+
+def grey(shape: tuple[int, ...], std: float, rng: np.random.Generator,
+         dtype: type = np.float32) -> np.ndarray:
+    """Gaussian grey-level noise of ``std``: OpenCV's normal draw (ten times numpy's here),
+    seeded from ``rng`` each call."""
+    cv2.setRNGSeed(int(rng.integers(2**31 - 1)))
+    noise: np.ndarray = np.empty(shape, dtype)
+    cv2.randn(noise, np.array([0.0]), np.array([std]))
+    return noise
