@@ -2,12 +2,13 @@
 distortion, an unknown camera mounting, actuator errors and wrong calibration beliefs.
 
     python benchmarks/calibration_errors.py [--spec experiments/fig3a.yaml] [--starts 100]
-                                            [--jobs 2]
+                                            [--jobs 2] [--report docs/reports/NAME.md]
 
 Each row is one change to the spec (a ``uvs bench --sweep`` value), run from the same seeded
 starts for broyden, calibration, perturbation and ibvs, noise-free; prints a Markdown table of
 success (within 1% of the start-target distance and 1 degree), median moves and median final
-position error (fraction of the start-target distance) and orientation error.
+position error (fraction of the start-target distance) and orientation error; ``--report``
+writes it for the documentation.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from uvs.bench.executors import run_jobs
-from uvs.bench.trials import make_jobs
+from uvs.bench.published import Table
+from uvs.bench.trials import make_jobs, random_starts
 from uvs.spec.schema import load_spec
 from uvs.spec.variants import variants
 
@@ -52,19 +54,19 @@ def main() -> None:
     ap.add_argument("--spec", default=str(ROOT / "experiments/fig3a.yaml"))
     ap.add_argument("--starts", type=int, default=100)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--report", help="write the table to this Markdown report as well")
     args = ap.parse_args()
     base, _ = load_spec(args.spec)
     print(f"{base.name}, {args.starts} starts, noise-free; success (median moves, median "
           f"position error / distance, median orientation error deg)\n")
-    print("| condition | " + " | ".join(m + (" (calibrated)" if m == "ibvs" else "")
-                                        for m in METHODS) + " |")
-    print("|" + " --- |" * (len(METHODS) + 1))
+    table = Table("| condition | " + " | ".join(m + (" (calibrated)" if m == "ibvs" else "")
+                                                for m in METHODS) + " |",
+                  "|" + " --- |" * (len(METHODS) + 1))
+    table.seeds.append(str(base.seed))
     for name, key, value in ROWS:
         spec = base if key is None else variants(base, [(key, [value])])[0][1]
         methods = ["ibvs"] if key is not None and key.startswith("servo.ibvs") else METHODS
         trials = run_jobs(make_jobs(spec, methods, [0.0], args.starts), jobs=args.jobs)
-        from uvs.bench.trials import random_starts
-
         target = spec.cam2world("target")[:3, 3]
         distance = np.array([np.linalg.norm(p[:3, 3] - target)
                              for p in random_starts(spec, args.starts, rng=spec.seed)])
@@ -78,7 +80,8 @@ def main() -> None:
             cells.append(f"{100 * np.mean([t.success for t in ts]):.0f}% "
                          f"({np.median([t.moves for t in ts]):.0f}, {np.median(rel):.1e}, "
                          f"{np.median([t.orientation_error for t in ts]):.2g})")
-        print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+        table.add(f"| {name} | " + " | ".join(cells) + " |")
+    table.report(args.report)
 
 
 if __name__ == "__main__":

@@ -51,6 +51,9 @@ def test_a_report_round_trips_and_refuses_other_files(tmp_path):
     assert report.command == ["uvs", "bench", "a b.yaml", "--sweep", "x=1;2"]
     assert (report.seed, report.body) == ("7", "| a |\n| --- |") and report.commit
     assert path.read_text() == render(report.command, "7", report.body, report.commit)
+    assert report.seconds is None
+    write_report(path, ["uvs", "quiver", "f.yaml", "--report", "r.md"], "0", "| a |", 61.4)
+    assert read_report(path).seconds == 61 and "; took 61 s.*" in path.read_text()
     (tmp_path / "page.md").write_text("# a page\n\n| a |\n| --- |\n| 1 |\n")
     with pytest.raises(ValueError, match="not a uvs report"):
         read_report(tmp_path / "page.md")

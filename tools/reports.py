@@ -2,9 +2,13 @@
 
     python tools/reports.py [NAME ...]           # write them again (at this commit)
     python tools/reports.py --check [NAME ...]   # exit 1 where the code now gives otherwise
+    python tools/reports.py --check --within 600  # only those measured in 10 minutes or less
 
-Without names, every report. ``tests/test_reports.py`` checks the cheap ones on every
-``make test``; ``.ci/run`` checks them all (a few minutes).
+Without names, every report. A report records the wall time it took to measure; ``--within S``
+skips those that took longer than S seconds (and says so). ``tests/test_reports.py`` checks the
+cheapest on every ``make test``; ``make reports`` (in ``.ci/run``) checks those measured within
+ten minutes; the long ones (the 100- and 200-start noise tables, an hour of CPU between them)
+are measured again by naming them.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ import argparse
 import difflib
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -23,6 +28,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("names", nargs="*", help="report names (docs/reports/NAME.md)")
     ap.add_argument("--check", action="store_true", help="compare instead of writing")
+    ap.add_argument("--within", type=float, metavar="S",
+                    help="skip the reports that took longer than S seconds to measure")
     args = ap.parse_args()
     from uvs.bench.published import commit_of, read_report, render
     from uvs.cli.reports import rerun
@@ -32,8 +39,14 @@ def main() -> None:
     for name in names:
         path = REPORTS / f"{name}.md"
         published = read_report(path)
+        if args.within is not None and (published.seconds or 0) > args.within:
+            print(f"{name}: skipped, it took {published.seconds:.0f} s to measure "
+                  f"(python tools/reports.py --check {name})")
+            continue
+        started = time.monotonic()
         with tempfile.TemporaryDirectory() as tmp:
             now = rerun(published, Path(tmp))
+        seconds = time.monotonic() - started
         same = now.body == published.body and now.seed == published.seed
         if args.check and same:
             print(f"{name}: the same")
@@ -44,8 +57,8 @@ def main() -> None:
                                                  now.body.splitlines(), "published", "now",
                                                  lineterm="")))
         else:
-            path.write_text(render(published.command, now.seed, now.body, commit_of()),
-                            encoding="utf-8")
+            path.write_text(render(published.command, now.seed, now.body, commit_of(),
+                                   seconds), encoding="utf-8")
             print(f"{name}: written" + (" (the same figures)" if same else ""))
     if differ:
         sys.exit(f"{len(differ)} report(s) differ: {', '.join(differ)}")

@@ -31,6 +31,7 @@ class Report:
     seed: str
     commit: str
     body: str
+    seconds: float | None = None  # the wall time it took to measure, when recorded
 
 
 def commit_of(root: Path = ROOT) -> str:
@@ -46,15 +47,19 @@ def commit_of(root: Path = ROOT) -> str:
     return head.strip() + (" with uncommitted changes" if dirty.strip() else "")
 
 
-def render(command: list[str], seed: str, body: str, commit: str) -> str:
+def render(command: list[str], seed: str, body: str, commit: str,
+           seconds: float | None = None) -> str:
     """The report's text (see the module's docstring)."""
-    return (f"{MARK}\n*Written by `{shlex.join(command)}`; seed {seed}; commit {commit}.*\n\n"
-            f"{body.strip()}\n")
+    took = "" if seconds is None else f"; took {seconds:.0f} s"
+    return (f"{MARK}\n*Written by `{shlex.join(command)}`; seed {seed}; commit {commit}{took}.*"
+            f"\n\n{body.strip()}\n")
 
 
-def write_report(path: str | Path, command: list[str], seed: str, body: str) -> None:
-    """Write ``body`` (Markdown) as the report of ``command`` at this checkout's commit."""
-    Path(path).write_text(render(command, seed, body, commit_of()), encoding="utf-8")
+def write_report(path: str | Path, command: list[str], seed: str, body: str,
+                 seconds: float | None = None) -> None:
+    """Write ``body`` (Markdown) as the report of ``command`` at this checkout's commit, which
+    took ``seconds`` of wall time to measure (tells ``tools/reports.py`` which are cheap)."""
+    Path(path).write_text(render(command, seed, body, commit_of(), seconds), encoding="utf-8")
 
 
 def read_report(path: str | Path) -> Report:
@@ -65,8 +70,9 @@ def read_report(path: str | Path) -> Report:
     head = lines[1]
     command, _, rest = head[len("*Written by `"):].partition("`; seed ")
     seed, _, commit = rest.partition("; commit ")
-    return Report(shlex.split(command), seed, commit.removesuffix(".*"),
-                  "\n".join(lines[3:]).strip())
+    commit, _, took = commit.removesuffix(".*").partition("; took ")
+    return Report(shlex.split(command), seed, commit, "\n".join(lines[3:]).strip(),
+                  float(took.removesuffix(" s")) if took else None)
 
 
 def argv(program: str, args: list[str]) -> list[str]:
@@ -87,6 +93,9 @@ class Table:
     written as a report of the script's own command line when ``--report`` asks for one."""
 
     def __init__(self, *head: str):
+        import time
+
+        self.started = time.monotonic()
         self.lines = list(head)
         self.seeds: list[str] = []
         print("\n".join(self.lines), flush=True)
@@ -98,7 +107,8 @@ class Table:
     def report(self, path: str | None) -> None:
         """Write the table to ``path`` (none: nothing) as the report of ``sys.argv``."""
         import sys
+        import time
 
         if path:
             write_report(path, argv(sys.argv[0], sys.argv[1:]), ", ".join(self.seeds),
-                         "\n".join(self.lines))
+                         "\n".join(self.lines), time.monotonic() - self.started)

@@ -391,6 +391,9 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
            data_path: str | None, log_path: str | None, linear: bool, jobs: int,
            report_path: str | None) -> None:
     """Draw the movement field of the full estimated Jacobian (the paper's Figure 6)."""
+    import time
+
+    started = time.monotonic()
     from uvs.cli.outputs import check_file
     from uvs.plots.figures import quiver_figure
     from uvs.runs.quiver import FieldSpec, compute_field, depth_problem, save_data
@@ -443,7 +446,7 @@ def quiver(spec: str, depths: str, grid: int, extent: float, orientation: str,
         from uvs.runs.quiver import shares_table
 
         write_report(report_path, argv("uvs", sys.argv[1:]), str(loaded.seed),
-                     shares_table(result, field))
+                     shares_table(result, field), time.monotonic() - started)
         click.echo(f"report: {report_path}")
     if log_path:
         from uvs.log import FieldLog
@@ -492,6 +495,9 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
           appearance: str | None, sweeps: tuple[str, ...], jobs: int, scheduler: str | None,
           out_dir: str | None, logs: bool, report_path: str | None) -> None:
     """Monte-Carlo comparison of the methods from the same seeded starts, with noise."""
+    import time
+
+    started = time.monotonic()
     from uvs.bench.executors import run_jobs
     from uvs.bench.intervals import RESAMPLES
     from uvs.bench.report import summaries, table, write_csv, write_summary_csv
@@ -553,7 +559,8 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     if report_path:
         from uvs.bench.published import argv, write_report
 
-        write_report(report_path, argv("uvs", sys.argv[1:]), str(loaded.seed), about)
+        write_report(report_path, argv("uvs", sys.argv[1:]), str(loaded.seed), about,
+                     time.monotonic() - started)
         click.echo(f"report: {report_path}")
     for path in bench_figures(trials, out):
         click.echo(f"figure: {path}")
