@@ -152,8 +152,9 @@ class ContinuousController:
         return float(np.linalg.norm(self.last.omega))
 
     def _frame(self, wanted: np.ndarray, kind: str, axis: int | None = None,
-               note: str = "") -> Iterator[Move]:
-        """Send the velocity for one frame period, take the next frame, record it."""
+               note: str = "", learn: bool = False) -> Iterator[Move]:
+        """Send the velocity for one frame period, take the next frame, learn from it (with
+        ``learn``: the estimate's update, :meth:`_learn`), record it."""
         if self.frames >= self.config.max_moves:
             self.outcome = Outcome("max_moves", f"frame budget of {self.config.max_moves} spent "
                                    f"at |omega| = {self.norm():.3g}", self.moves, self.norm(),
@@ -168,26 +169,30 @@ class ContinuousController:
         if not meas or not np.all(np.isfinite(meas.omega)):
             self.last = meas if meas else Measurement(np.full_like(self.last.omega, np.nan),
                                                       ok=False, reason=meas.reason)
-            yield self._record(displacement, kind, axis, meas.reason or "omega not finite")
+            yield self._record(displacement, kind, axis, meas.reason or "omega not finite", None)
             self.outcome = Outcome("lost" if not meas else "diverged",
                                    f"frame {self.frames}: {meas.reason or 'omega not finite'}",
                                    self.moves, float("nan"), self.best_norm, self.best_move,
                                    self.frames)
             raise _End
         self.last = meas
+        self._seen(meas)
         if self.norm() < self.best_norm:
             self.best_norm, self.best_move = self.norm(), self.moves
-        yield self._record(displacement, kind, axis, note)
+        updated = self._learn() if learn else (axis if kind == "pulse" else None)
+        yield self._record(displacement, kind, axis, note, updated)
+
+    def _seen(self, meas: Measurement) -> None:
+        """A frame arrived (the perturbed motion keeps a history of them)."""
 
     def _record(self, displacement: np.ndarray, kind: str, axis: int | None,
-                note: str) -> Move:
+                note: str, updated: int | None) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
         return Move(move=self.moves, kind=kind, command=displacement.copy(),
                     omega=self.last.omega.copy(), step_limit=self.motion.vmax * self.period,
                     axis=axis, jacobian=jac,
                     jacobian_axes=tuple(range(self.actuators.count)) if jac is not None else (),
-                    updated_column=-1 if kind == "frame" and jac is not None else axis,
-                    note=note, time=self.now)
+                    updated_column=updated, note=note, time=self.now)
 
     # -- the run ------------------------------------------------------------------------------
     def run(self) -> Iterator[Move]:
@@ -226,10 +231,8 @@ class ContinuousController:
             return
         estimate = cfg.target_motion == "estimate"
         self.drift = np.zeros(first.omega.size) if estimate else None
-        yield from self._pulses()
-        self._anchor = (self.last.omega, self.exposed())
+        yield from self._begin()
         gain = GAIN * (cfg.gain if cfg.gain is not None else 1.0)
-        scale = self.perturbation
         held = 0
         while True:
             before, seen = self.last.omega, self.exposed()
@@ -239,8 +242,7 @@ class ContinuousController:
             if cfg.latency_compensation:  # where omega is now, not where it was seen
                 omega = before + jac @ self.motion.between(seen, self.now) \
                     + (0.0 if self.drift is None else self.drift * (self.now - seen))
-            yield from self._frame(self._velocity(jac, omega, gain), "frame")
-            self._secant()
+            yield from self._frame(self._command(jac, omega, gain), "frame", learn=True)
             if self.norm() < self.tolerance:
                 held += 1
                 if held > cfg.latency and self.drift is None:
@@ -256,9 +258,29 @@ class ContinuousController:
                                        self.moves, self.norm(), self.best_norm,
                                        self.best_move, self.frames)
                 return
-            if self.rejected >= 3 or np.linalg.cond(jac * scale) > cfg.condition_max:
-                yield from self._pulses()
-                self._anchor = (self.last.omega, self.exposed())
+            if self._stale(jac):
+                yield from self._begin()
+
+    # -- broyden's estimate (a subclass may estimate otherwise) -------------------------------
+    def _begin(self) -> Iterator[Move]:
+        """The estimate from scratch: the calibration pulses, and the secant's first anchor."""
+        yield from self._pulses()
+        self._anchor = (self.last.omega, self.exposed())
+
+    def _command(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:
+        """The velocity wanted for the next frame period."""
+        return self._velocity(jac, omega, gain)
+
+    def _learn(self) -> int | None:
+        """The estimate's update from the frame in hand: the column updated, -1 for all, None
+        for none."""
+        return self._secant()
+
+    def _stale(self, jac: np.ndarray) -> bool:
+        """Whether to calibrate again: repeated rejected updates, or an ill-conditioned
+        estimate."""
+        return self.rejected >= 3 or \
+            bool(np.linalg.cond(jac * self.perturbation) > self.config.condition_max)
 
     def _velocity(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:
         """``-gain pinv(L) omega``, and ``-pinv(L) b`` following the target; with fixation
@@ -289,7 +311,7 @@ class ContinuousController:
                                      self.noise_norm)
         return out
 
-    def _secant(self) -> None:
+    def _secant(self) -> int | None:
         """Broyden's update over the change from the frame of the last update (the anchor) to
         the one in hand, against the motion made between their exposures (and, for the
         target's own motion, the seconds between them), once that motion or time is long
@@ -304,7 +326,7 @@ class ContinuousController:
         elapsed = now - seen
         if float(np.linalg.norm(unit)) < SECANT_UNIT and \
                 (self.drift is None or elapsed < WINDOW):
-            return
+            return None
         self._anchor = (self.last.omega, now)
         change = self.last.omega - before
         residual = change - jac @ step
@@ -316,18 +338,19 @@ class ContinuousController:
             size = float(np.linalg.norm(change))
             if float(unit @ unit) < 1e-6 or \
                     np.linalg.norm(jac @ step) < noise.NOISE_MARGIN * self.noise_norm:
-                return
+                return None
         if np.linalg.norm(residual) > REJECT_RATIO * size:
             self.rejected += 1
-            return
+            return None
         self.rejected = 0
         if self.drift is None:
             jac += secant_correction(residual, step, scale)
-            return
+            return -1
         # a second of the target's motion weighs as a perturbation size of the robot's
         d_jac, d_drift = dynamic_secant(residual, step, scale, elapsed)
         jac += d_jac
         self.drift += d_drift
+        return -1
 
     def _pulses(self) -> Iterator[Move]:
         """The calibration sweep in time: each axis in turn moved by its perturbation size in
