@@ -15,6 +15,7 @@ from uvs.runs.run import Run, run_spec
 from uvs.runs.session import logged_run
 from uvs.runs.timed import TimedWorld
 from uvs.servo.continuous import Motion, pulse
+from uvs.servo.perturbed_motion import PerturbedController
 from uvs.spec.schema import load_spec
 
 
@@ -113,6 +114,7 @@ def test_a_moving_target_is_followed_in_time(experiments):
 @pytest.mark.parametrize("change, key", [
     ("rate: 30", "rate: 0"), ("rate: 30", "rate: 20000"), ("latency: 2", "latency: -1"),
     ("exposure: 0.01", "exposure: 0.05"), ("method: broyden", "method: calibration"),
+    ("method: broyden", "method: ibvs"),
     ("max_velocity: [2, 2, 2, 30, 30, 30]", "max_velocity: [2, 2, 0, 30, 30, 30]"),
     ("max_acceleration: [4, 4, 4, 60, 60, 60]", "max_acceleration: [4, 4, 4]")])
 def test_bad_timing_exits_2_naming_the_key(experiments, tmp_path, change, key):
@@ -127,3 +129,38 @@ def test_bad_timing_exits_2_naming_the_key(experiments, tmp_path, change, key):
             "max_acceleration": "robot"}[name]
     assert path in out.output and (name in out.output or "timing.mode" in out.output), \
         out.output
+
+
+def test_the_perturbed_motion_fits_each_column_from_its_perturbation(continuous):
+    # a linear plant, omega = L x, seen through the timed world (2 frames late, 10 ms
+    # exposure): every column fitted from its perturbation is L's, and the run converges
+    spec, _ = continuous
+    spec = with_method(spec, "perturbation")
+    timing, dyn = spec.servo.timing, spec.robot.dynamics
+    true = np.random.default_rng(5).normal(size=(6, 6)) * [0.2, 0.2, 0.2, 0.02, 0.02, 0.02]
+    state = {"x": np.array([1.0, -0.5, 0.8, 5.0, -4.0, 3.0])}
+
+    def advance(d, seconds):
+        state["x"] = state["x"] + d
+
+    world = TimedWorld(advance, lambda: Measurement(omega=true @ state["x"]), 6, timing.rate,
+                       timing.latency, timing.exposure, np.asarray(dyn.max_velocity, float),
+                       np.asarray(dyn.max_acceleration, float))
+    controller = PerturbedController(world.measure, world.actuate,
+                                     Run(spec, render=False).robot.actuators,
+                                     spec.servo_config(), spec.layout())
+    fitted = [m for m in controller.run() if m.kind == "frame" and m.updated_column is not None]
+    assert controller.outcome is not None and controller.outcome.status == "converged"
+    assert sorted({m.updated_column for m in fitted}) == list(range(6))
+    for m in fitted:
+        j = m.updated_column
+        assert np.allclose(m.jacobian[:, j], true[:, j], rtol=1e-6, atol=1e-9), j
+    assert np.linalg.norm(true @ state["x"]) < 2 * spec.servo.tolerance
+
+
+def test_fig3a_and_fig3b_in_time_by_the_perturbed_motion(experiments):
+    for name in ("fig3a-continuous", "fig3b-continuous"):
+        spec, _ = load_spec(experiments / f"{name}.yaml")
+        trials = [run_job(j) for j in make_jobs(spec, ["perturbation"], [0.0], 2)]
+        assert all(t.success for t in trials), [(t.status, t.position_error) for t in trials]
+        assert all(t.seconds > 3 for t in trials)  # slower than broyden, never instant

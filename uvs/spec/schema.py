@@ -262,10 +262,11 @@ class ServoSpec(Strict):
             raise ValueError(f"target_motion: estimate is broyden's (the dynamic Broyden "
                              f"update); method {self.method} cannot estimate the target's "
                              f"motion: use ignore")
-        if self.timing.mode == "continuous" and self.method != "broyden":
-            raise ValueError(f"timing.mode: continuous runs broyden (velocity commands per "
-                             f"frame, secant updates over frame-to-frame changes); method "
-                             f"{self.method} runs look_then_move only")
+        if self.timing.mode == "continuous" and self.method not in ("broyden",
+                                                                     "perturbation"):
+            raise ValueError(f"timing.mode: continuous runs broyden or perturbation (velocity "
+                             f"commands per frame); method {self.method} runs look_then_move "
+                             f"only")
         return self
 
 
