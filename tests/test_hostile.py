@@ -226,7 +226,7 @@ def _mcap_bytes(tmp_path: Path, spec: Path) -> bytes:
 
 
 def test_replay_tells_logs_apart(tmp_path, experiments):
-    data = _mcap_bytes(tmp_path, experiments / "fig3a-perturbation.yaml")
+    data = _mcap_bytes(tmp_path, experiments / "fig3a.yaml")
     full = read_log(tmp_path / "ok.mcap")
     (tmp_path / "cut.mcap").write_bytes(data[:len(data) // 2])
     damaged = bytearray(data)
