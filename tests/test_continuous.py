@@ -16,6 +16,7 @@ from uvs.runs.session import logged_run
 from uvs.runs.timed import TimedWorld
 from uvs.servo.continuous import Motion, pulse
 from uvs.servo.perturbed_motion import PerturbedController
+from uvs.servo.swept_motion import SweptController
 from uvs.spec.schema import load_spec
 
 
@@ -113,7 +114,7 @@ def test_a_moving_target_is_followed_in_time(experiments):
 
 @pytest.mark.parametrize("change, key", [
     ("rate: 30", "rate: 0"), ("rate: 30", "rate: 20000"), ("latency: 2", "latency: -1"),
-    ("exposure: 0.01", "exposure: 0.05"), ("method: broyden", "method: calibration"),
+    ("exposure: 0.01", "exposure: 0.05"),
     ("method: broyden", "method: ibvs"),
     ("max_velocity: [2, 2, 2, 30, 30, 30]", "max_velocity: [2, 2, 0, 30, 30, 30]"),
     ("max_acceleration: [4, 4, 4, 60, 60, 60]", "max_acceleration: [4, 4, 4]")])
@@ -131,11 +132,13 @@ def test_bad_timing_exits_2_naming_the_key(experiments, tmp_path, change, key):
         out.output
 
 
-def test_the_perturbed_motion_fits_each_column_from_its_perturbation(continuous):
+@pytest.mark.parametrize("method", ["perturbation", "calibration"])
+def test_the_estimates_in_time_find_a_linear_plants_columns(continuous, method):
     # a linear plant, omega = L x, seen through the timed world (2 frames late, 10 ms
-    # exposure): every column fitted from its perturbation is L's, and the run converges
+    # exposure): every column fitted from a perturbation, or measured by a sweep's pulse, is
+    # L's, and the run converges
     spec, _ = continuous
-    spec = with_method(spec, "perturbation")
+    spec = with_method(spec, method)
     timing, dyn = spec.servo.timing, spec.robot.dynamics
     true = np.random.default_rng(5).normal(size=(6, 6)) * [0.2, 0.2, 0.2, 0.02, 0.02, 0.02]
     state = {"x": np.array([1.0, -0.5, 0.8, 5.0, -4.0, 3.0])}
@@ -146,21 +149,30 @@ def test_the_perturbed_motion_fits_each_column_from_its_perturbation(continuous)
     world = TimedWorld(advance, lambda: Measurement(omega=true @ state["x"]), 6, timing.rate,
                        timing.latency, timing.exposure, np.asarray(dyn.max_velocity, float),
                        np.asarray(dyn.max_acceleration, float))
-    controller = PerturbedController(world.measure, world.actuate,
-                                     Run(spec, render=False).robot.actuators,
-                                     spec.servo_config(), spec.layout())
-    fitted = [m for m in controller.run() if m.kind == "frame" and m.updated_column is not None]
+    kind = PerturbedController if method == "perturbation" else SweptController
+    controller = kind(world.measure, world.actuate, Run(spec, render=False).robot.actuators,
+                      spec.servo_config(), spec.layout())
+    moves = list(controller.run())
     assert controller.outcome is not None and controller.outcome.status == "converged"
-    assert sorted({m.updated_column for m in fitted}) == list(range(6))
-    for m in fitted:
-        j = m.updated_column
-        assert np.allclose(m.jacobian[:, j], true[:, j], rtol=1e-6, atol=1e-9), j
+    if method == "perturbation":
+        fitted = [m for m in moves if m.kind == "frame" and m.updated_column is not None]
+        assert sorted({m.updated_column for m in fitted}) == list(range(6))
+        for m in fitted:
+            j = m.updated_column
+            assert np.allclose(m.jacobian[:, j], true[:, j], rtol=1e-6, atol=1e-9), j
+    else:
+        sweeps = [i for i, m in enumerate(moves[1:]) if m.kind == "frame" and
+                  moves[i].kind == "pulse"]  # the first frame after each sweep
+        assert len(sweeps) >= 3
+        for i in sweeps:
+            assert np.allclose(moves[i + 1].jacobian, true, rtol=1e-6, atol=1e-9)
     assert np.linalg.norm(true @ state["x"]) < 2 * spec.servo.tolerance
 
 
-def test_fig3a_and_fig3b_in_time_by_the_perturbed_motion(experiments):
+@pytest.mark.parametrize("method", ["perturbation", "calibration"])
+def test_fig3a_and_fig3b_in_time_by_the_other_methods(experiments, method):
     for name in ("fig3a-continuous", "fig3b-continuous"):
         spec, _ = load_spec(experiments / f"{name}.yaml")
-        trials = [run_job(j) for j in make_jobs(spec, ["perturbation"], [0.0], 2)]
+        trials = [run_job(j) for j in make_jobs(spec, [method], [0.0], 2)]
         assert all(t.success for t in trials), [(t.status, t.position_error) for t in trials]
         assert all(t.seconds > 3 for t in trials)  # slower than broyden, never instant

@@ -19,6 +19,7 @@ from uvs.runs.timed import TimedWorld
 from uvs.servo import Controller
 from uvs.servo.continuous import ContinuousController
 from uvs.servo.perturbed_motion import PerturbedController
+from uvs.servo.swept_motion import SweptController
 from uvs.spec.robot import build_arm
 from uvs.spec.schema import Spec, TargetMotionSpec
 from uvs.world.landmarks import carry, centroid
@@ -120,8 +121,8 @@ class Run:
                 None if dyn.max_velocity is None else np.asarray(dyn.max_velocity, float),
                 None if dyn.max_acceleration is None else np.asarray(dyn.max_acceleration,
                                                                      float))
-            kind = PerturbedController if spec.servo.method == "perturbation" else \
-                ContinuousController
+            kind = {"perturbation": PerturbedController,
+                    "calibration": SweptController}.get(spec.servo.method, ContinuousController)
             self.controller = kind(
                 measure=self.world.measure, actuate=self.world.actuate,
                 actuators=self.robot.actuators, config=spec.servo_config(),

@@ -115,6 +115,7 @@ class ContinuousController:
         self.period = 1.0 / config.rate
         limits = StepLimits(actuators, config)
         self.perturbation = limits.perturbation
+        self.step_limit = limits.current  # a look-then-move step's bound, per axis
         # without robot.dynamics the step limits bound a frame period's motion
         vmax = np.asarray(config.max_velocity, float) if config.max_velocity else \
             limits.current / self.period

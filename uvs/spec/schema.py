@@ -262,11 +262,10 @@ class ServoSpec(Strict):
             raise ValueError(f"target_motion: estimate is broyden's (the dynamic Broyden "
                              f"update); method {self.method} cannot estimate the target's "
                              f"motion: use ignore")
-        if self.timing.mode == "continuous" and self.method not in ("broyden",
-                                                                     "perturbation"):
-            raise ValueError(f"timing.mode: continuous runs broyden or perturbation (velocity "
-                             f"commands per frame); method {self.method} runs look_then_move "
-                             f"only")
+        if self.timing.mode == "continuous" and self.method == "ibvs":
+            raise ValueError("timing.mode: continuous runs the uncalibrated methods (broyden, "
+                             "calibration, perturbation: velocity commands per frame); method "
+                             "ibvs runs look_then_move only")
         return self
 
 
