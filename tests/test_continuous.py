@@ -176,3 +176,12 @@ def test_fig3a_and_fig3b_in_time_by_the_other_methods(experiments, method):
         trials = [run_job(j) for j in make_jobs(spec, [method], [0.0], 2)]
         assert all(t.success for t in trials), [(t.status, t.position_error) for t in trials]
         assert all(t.seconds > 3 for t in trials)  # slower than broyden, never instant
+
+
+def test_servoing_in_time_settles_at_the_noise_floor(continuous):
+    # 0.5 px: the sweeps average frames at rest, and once |omega| is at the single-frame
+    # noise floor the camera comes to rest and settles by averaged steps, as look-then-move
+    spec, _ = continuous
+    (trial,) = [run_job(j) for j in make_jobs(spec, ["broyden"], [0.5], 1)]
+    assert trial.success and trial.status == "converged", (trial.status, trial.position_error)
+    assert trial.frames > 500  # frames averaged at rest

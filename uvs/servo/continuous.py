@@ -21,7 +21,7 @@ the motion it made between any two exposures. From that:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 
 import numpy as np
 
@@ -39,6 +39,7 @@ class _End(Exception):
 
 GAIN = 2.0  # per second: the error's correction, -GAIN pinv(L) omega (times servo.gain)
 FIXATION_GAIN = 4.0  # per second: the fixation error's decay, with servo.fixation
+OFF_FLOOR = 3.0  # settling: an averaged |omega| this many times its own noise is corrected
 REJECT_RATIO = 5.0  # a residual this many times its change: not used (as broyden's)
 # The secant update waits until the motion since its last update is this long (in
 # perturbation sizes; one frame's motion is a few hundredths), or, tracking a moving target,
@@ -244,6 +245,10 @@ class ContinuousController:
                 omega = before + jac @ self.motion.between(seen, self.now) \
                     + (0.0 if self.drift is None else self.drift * (self.now - seen))
             yield from self._frame(self._command(jac, omega, gain), "frame", learn=True)
+            if self.norm() < self.tolerance and self.noise_norm > 0 and self.drift is None \
+                    and cfg.settle_moves > 0:
+                yield from self._settle()
+                return
             if self.norm() < self.tolerance:
                 held += 1
                 if held > cfg.latency and self.drift is None:
@@ -261,6 +266,58 @@ class ContinuousController:
                 return
             if self._stale(jac):
                 yield from self._begin()
+
+    # -- at the noise floor -------------------------------------------------------------------
+    def _halt(self, axis: int | None = None, note: str = "coming to rest") -> Iterator[Move]:
+        """Come to rest, and wait for a frame exposed at rest."""
+        m = self.actuators.count
+        while np.any(self.motion.velocity) or \
+                np.any(self.motion.between(self.exposed(), self.now)):
+            yield from self._frame(np.zeros(m), "pulse", axis=axis, note=note)
+
+    def _move_by(self, displacement: np.ndarray, kind: str, note: str) -> Iterator[Move]:
+        """Move by ``displacement`` from rest to rest within the limits: every axis on the
+        profile of the one whose pulse takes longest, scaled to its own displacement."""
+        lengths = [len(pulse(abs(d), a, v, self.period)) if d else 0
+                   for d, a, v in zip(displacement, self.motion.amax, self.motion.vmax,
+                                      strict=True)]
+        ref = int(np.argmax(lengths))
+        if not lengths[ref]:
+            return
+        profile = np.array(pulse(abs(displacement[ref]), self.motion.amax[ref],
+                                 self.motion.vmax[ref], self.period))
+        unit = profile / (profile.sum() * self.period)  # end velocities of a unit move
+        for v in unit:
+            yield from self._frame(displacement * v, kind, note=note)
+        yield from self._halt(note=note)
+
+    def _settle(self) -> Iterator[Move]:
+        """At the single-frame noise floor, as look-then-move (:mod:`uvs.servo.settle`): come
+        to rest, a fresh sweep of averaged pulses, then ``settle_moves`` steps from rest to
+        rest, each measured by the mean of frames at rest; once that mean is within OFF_FLOOR
+        times its own noise, the k-th step has gain min(1, 2 / (k + 1)) (Robbins-Monro)."""
+        reason = f"|omega| = {self.norm():.3g} < tolerance {self.tolerance:.3g} (the measured " \
+                 f"noise floor)"
+        yield from self._halt()
+        yield from self._pulses(1.0)  # full-sized: the error's size is the noise's now
+        jac = self.jacobian
+        assert jac is not None
+        frames = self._precise_frames()
+        floor = self.noise_norm / float(np.sqrt(frames))
+        omega, k = self._rest_mean, 0
+        while k < self.config.settle_moves:
+            step = noise.solve(jac, omega, self.perturbation, floor)
+            if np.linalg.norm(omega) <= OFF_FLOOR * floor:
+                step = step * noise.settle_gain(k)
+                k += 1
+            step = np.clip(step, -self.step_limit, self.step_limit)
+            yield from self._move_by(step, "frame", "settle")
+            omega = yield from self._mean_at_rest(frames, None)
+        self.outcome = Outcome("converged", f"{reason}; then {self.config.settle_moves} "
+                               f"averaging moves of {frames} frames each (|omega| within "
+                               f"{OFF_FLOOR:g} x the noise of the mean {floor:.3g})",
+                               self.moves, self.norm(), self.best_norm, self.best_move,
+                               self.frames)
 
     # -- broyden's estimate (a subclass may estimate otherwise) -------------------------------
     def _begin(self) -> Iterator[Move]:
@@ -353,16 +410,51 @@ class ContinuousController:
         self.drift += d_drift
         return -1
 
-    def _pulses(self) -> Iterator[Move]:
+    def _precise_frames(self) -> int:
+        """Frames to average at rest for a precise measurement: none noise-free; with noise
+        as many as bring the noise of the mean to half the tolerance, at most ``frames``
+        (as look-then-move)."""
+        if self.noise_norm <= 0:
+            return 1
+        wanted = int(np.ceil((2.0 * self.noise_norm / self.config.tolerance) ** 2))
+        return int(min(max(wanted, 1), self.config.frames))
+
+    def _sweep_frames(self, jac: np.ndarray, scale: float) -> int:
+        """Frames to average at rest around a sweep's pulses: with an estimate to say how
+        large each pulse's effect will be, as many as bring the noise of a column's change
+        (two means) to 1 / NOISE_MARGIN of the smallest; else a precise measurement's."""
+        frames = self._precise_frames()
+        effect = np.linalg.norm(jac, axis=0) * self.perturbation * scale
+        if frames <= 1 or not np.all(effect > 0):
+            return frames
+        wanted = int(np.ceil(2.0 * (noise.NOISE_MARGIN * self.noise_norm / effect.min()) ** 2))
+        return int(min(max(wanted, 1), self.config.frames))
+
+    def _mean_at_rest(self, frames: int,
+                      axis: int | None) -> Generator[Move, None, np.ndarray]:
+        """The mean omega of the frame in hand and ``frames - 1`` more taken at rest (the
+        robot is at rest and the frame in hand was exposed at rest)."""
+        samples = [self.last.omega]
+        for _ in range(frames - 1):
+            yield from self._frame(np.zeros(self.actuators.count), "pulse", axis=axis,
+                                   note="averaged at rest")
+            samples.append(self.last.omega)
+        return np.mean(samples, axis=0)
+
+    def _pulses(self, scale: float | None = None) -> Iterator[Move]:
         """The calibration sweep in time: each axis in turn moved by its perturbation size in
         a velocity pulse, brought to rest, and held until a frame exposed after the pulse
         comes; the column is omega's change over the motion made (net of the target's)."""
         m = self.actuators.count
         jac = np.zeros((self.last.omega.size, m)) if self.jacobian is None else self.jacobian
         self.jacobian = jac
-        scale = float(np.clip(self.norm() / self.omega0, self.config.min_perturbation, 1.0))
+        if scale is None:  # shrinking with the error, as the look-then-move sweeps
+            scale = float(np.clip(self.norm() / self.omega0, self.config.min_perturbation,
+                                  1.0))
+        frames = self._sweep_frames(jac, scale)
+        before = yield from self._mean_at_rest(frames, None)
         for j in range(m):
-            before, seen = self.last.omega, self.exposed()
+            seen = self.exposed()
             for speed in pulse(self.perturbation[j] * scale, self.motion.amax[j],
                                self.motion.vmax[j], self.period):
                 wanted = np.zeros(m)
@@ -371,7 +463,9 @@ class ContinuousController:
             while np.any(self.motion.between(self.exposed(), self.now)):  # a frame after it
                 yield from self._frame(np.zeros(m), "pulse", axis=j, note="at rest")
             step = self.motion.between(seen, self.exposed())
-            change = self.last.omega - before
+            after = yield from self._mean_at_rest(frames, j)
+            change, before = after - before, after
+            self._rest_mean = after
             if self.drift is not None:
                 change = change - self.drift * (self.exposed() - seen)
             if abs(step[j]) > 0:

@@ -32,6 +32,7 @@ from uvs.servo.continuous import ContinuousController, Motion, pulse
 
 MARGIN = 3  # frames fitted before and after a perturbation
 FIT_RATIO = 0.1  # a fit whose residual is over this share of the perturbation's effect: refused
+NOISE_FIT = 1.5  # a fit's residual this many times one frame's noise in |omega| is the noise's
 HISTORY = 400  # frames kept (a perturbation and its margins take a few dozen)
 
 
@@ -136,7 +137,8 @@ class PerturbedController(ContinuousController):
         coef, *_ = np.linalg.lstsq(design, y, rcond=None)
         residual = float(np.sqrt(np.mean(np.sum((y - design @ coef) ** 2, axis=1))))
         signal = float(np.linalg.norm(coef[3]) * np.ptp(p))
-        if residual > FIT_RATIO * signal:  # the trajectory did not fit a quadratic
+        # the trajectory did not fit a quadratic (beyond the frames' own noise)
+        if residual > FIT_RATIO * signal + NOISE_FIT * self.noise_norm:
             return None
         return coef[3]
 

@@ -25,11 +25,8 @@ class SweptController(ContinuousController):
     """Runs the calibration method in time, a :class:`~uvs.records.Move` per frame."""
 
     def _begin(self) -> Iterator[Move]:
-        m = self.actuators.count
         # a sweep measures one axis at a time: the trajectory's motion comes to rest first
-        while np.any(self.motion.velocity) or \
-                np.any(self.motion.between(self.exposed(), self.now)):
-            yield from self._frame(np.zeros(m), "pulse", note="coming to rest for a sweep")
+        yield from self._halt(note="coming to rest for a sweep")
         yield from self._pulses()
         self._swept = (self.norm(), self.now)
 
