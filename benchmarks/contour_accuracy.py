@@ -2,7 +2,10 @@
 (``--projective``) of the homography refined by ECC alignment on random perspective warps.
 
     python benchmarks/contour_accuracy.py [--warps 1000] [--blur 1 --grey-noise 20]
-                                          [--projective] [--scene]
+                                          [--projective] [--scene] [--report docs/reports/N.md]
+
+``--report`` writes the accuracy columns as a documentation report (the times, which vary
+from one machine and minute to the next, stay on the terminal).
 
 ``--scene``: the same affine warps rendered into camera-like images (a textured background
 plane, a light at 45 degrees, three distractors, exposure 20% brighter in the second view, and
@@ -32,6 +35,7 @@ import time
 
 import numpy as np
 
+from uvs.bench.published import Table
 from uvs.geometry import transform
 from uvs.vision.contours import extract_regions
 from uvs.vision.moments import affine_from_moments
@@ -194,35 +198,37 @@ def main() -> None:
                     help="perspective warps, homography by moments + ECC alignment")
     ap.add_argument("--scene", action="store_true",
                     help="camera-like images: background, light, distractors, exposure")
+    ap.add_argument("--report", help="write the accuracy columns to this Markdown report")
     args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
     if args.scene:
-        rng = np.random.default_rng(args.seed)
-        print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
-        print(f"{'condition':15} {'preset':10} {'median px':>9} {'p95 px':>7} {'failed':>7} "
-              f"{'wrong':>6} {'ms':>6}")
+        table = Table("| condition | preset | median (px) | p95 (px) | failed | wrong |",
+                      "| --- | --- | --- | --- | --- | --- |")
         for name, condition in SCENES.items():
             for preset in PRESETS:
                 err, times = run_scene(preset, args.warps, condition, args.blur,
                                        args.grey_noise, rng)
                 finite = err[np.isfinite(err)]
-                print(f"{name:15} {preset:10} "
-                      f"{np.median(finite) if finite.size else np.nan:9.3f} "
-                      f"{np.percentile(finite, 95) if finite.size else np.nan:7.3f} "
-                      f"{np.mean(~np.isfinite(err)):7.1%} {np.mean(err[np.isfinite(err)] > 1):6.1%}"
-                      f" {1e3 * np.median(times):6.2f}")
-        return
-    rng = np.random.default_rng(args.seed)
-    print(f"blur {args.blur:g} px, grey noise {args.grey_noise:g}; {args.warps} warps each")
-    print(f"{'preset':10} {'median px':>9} {'p95 px':>7} {'max px':>8} {'> 5 px':>7} "
-          f"{'failed':>6} {'ms/pair':>8}")
-    for preset in PRESETS:
-        err, times = (run_projective if args.projective else run)(
-            preset, args.warps, args.blur, args.grey_noise, rng)
-        finite = err[np.isfinite(err)]
-        print(f"{preset:10} {np.median(err):9.3f} {np.percentile(err, 95):7.3f} "
-              f"{finite.max() if finite.size else np.nan:8.3f} "
-              f"{np.mean(err > 5):7.2%} {np.mean(~np.isfinite(err)):6.2%} "
-              f"{1e3 * np.median(times):8.3f}")
+                table.add(f"| {name} | {preset} | "
+                          f"{np.median(finite) if finite.size else np.nan:.3f} | "
+                          f"{np.percentile(finite, 95) if finite.size else np.nan:.3f} | "
+                          f"{np.mean(~np.isfinite(err)):.1%} | "
+                          f"{np.mean(err[np.isfinite(err)] > 1):.1%} |")
+                print(f"  {1e3 * np.median(times):.2f} ms (median)", flush=True)
+    else:
+        table = Table("| preset | median (px) | p95 (px) | max (px) | > 5 px | failed |",
+                      "| --- | --- | --- | --- | --- | --- |")
+        for preset in PRESETS:
+            err, times = (run_projective if args.projective else run)(
+                preset, args.warps, args.blur, args.grey_noise, rng)
+            finite = err[np.isfinite(err)]
+            table.add(f"| {preset} | {np.median(err):.3f} | {np.percentile(err, 95):.3f} | "
+                      f"{finite.max() if finite.size else np.nan:.3f} | "
+                      f"{np.mean(err > 5):.2%} | {np.mean(~np.isfinite(err)):.2%} |")
+            print(f"  {1e3 * np.median(times):.3f} ms a pair (median)", flush=True)
+    table.seeds.append(str(args.seed))
+    table.report(args.report)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@ profiler), then the same run profiled (cProfile), its time split into the stages
 pipeline, per camera frame.
 
     python benchmarks/frame_profile.py [--spec experiments/fig3a-realistic.yaml]
-                                       [--moves 8] [--log]
+                                       [--moves 8] [--log] [--report docs/reports/NAME.md]
 
 Stages (by the functions that own the time): clean images (the backdrop warped in; the
 landmarks, shading, distractors and blur: made once per pose, reused while the camera rests),
@@ -75,7 +75,9 @@ def main() -> None:
     ap.add_argument("--spec", default=str(ROOT / "experiments/fig3a-realistic.yaml"))
     ap.add_argument("--moves", type=int, default=8)
     ap.add_argument("--log", action="store_true", help="write the run's log as uvs run does")
+    ap.add_argument("--report", help="write the stages' table to this Markdown report (times)")
     args = ap.parse_args()
+    from uvs.bench.published import Table
     from uvs.runs.run import Run
     from uvs.runs.session import logged_run
     from uvs.spec.schema import load_spec
@@ -119,11 +121,15 @@ def main() -> None:
     print(f"profiled: {moves} moves, {frames} camera frames measured after moves, {images} "
           f"frames made (the noise samples at the start included; the target view's mean is "
           f"one), {calls.get('_clean', 0)} clean images, {total:.2f} s in all")
-    print("| stage | s | share | ms per frame made |")
-    print("| --- | --- | --- | --- |")
+    table = Table("| stage | s | share | ms per frame made |", "| --- | --- | --- | --- |",
+                  timed=True)
     for stage, secs in sorted(parts.items(), key=lambda kv: -kv[1]):
-        print(f"| {stage} | {secs:.2f} | {100 * secs / total:.1f}% | "
-              f"{1e3 * secs / max(images, 1):.2f} |")
+        table.add(f"| {stage} | {secs:.2f} | {100 * secs / total:.1f}% | "
+                  f"{1e3 * secs / max(images, 1):.2f} |")
+    table.add(f"\nUnder cProfile: {moves} moves, {frames} camera frames measured after moves, "
+              f"{images} frames made, {calls.get('_clean', 0)} clean images, {total:.2f} s.")
+    table.seeds.append(str(spec.seed))
+    table.report(args.report)
 
 
 if __name__ == "__main__":

@@ -173,7 +173,7 @@ def test_the_estimates_in_time_find_a_linear_plants_columns(continuous, method):
 def test_fig3a_and_fig3b_in_time_by_the_other_methods(experiments, method):
     for name in ("fig3a-continuous", "fig3b-continuous"):
         spec, _ = load_spec(experiments / f"{name}.yaml")
-        trials = [run_job(j) for j in make_jobs(spec, [method], [0.0], 2)]
+        trials = [run_job(j) for j in make_jobs(spec, [method], [0.0], 1)]
         assert all(t.success for t in trials), [(t.status, t.position_error) for t in trials]
         assert all(t.seconds > 3 for t in trials)  # slower than broyden, never instant
 

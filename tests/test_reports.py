@@ -54,6 +54,10 @@ def test_a_report_round_trips_and_refuses_other_files(tmp_path):
     assert report.seconds is None
     write_report(path, ["uvs", "quiver", "f.yaml", "--report", "r.md"], "0", "| a |", 61.4)
     assert read_report(path).seconds == 61 and "; took 61 s.*" in path.read_text()
+    write_report(path, ["python", "benchmarks/x.py", "--report", "r.md"], "0", "| a |", 2.0,
+                 timed=True)
+    timed = read_report(path)
+    assert timed.timed and timed.seconds == 2 and timed.commit and not report.timed
     (tmp_path / "page.md").write_text("# a page\n\n| a |\n| --- |\n| 1 |\n")
     with pytest.raises(ValueError, match="not a uvs report"):
         read_report(tmp_path / "page.md")

@@ -5,10 +5,11 @@
     python tools/reports.py --check --within 600  # only those measured in 10 minutes or less
 
 Without names, every report. A report records the wall time it took to measure; ``--within S``
-skips those that took longer than S seconds (and says so). ``tests/test_reports.py`` checks the
-cheapest on every ``make test``; ``make reports`` (in ``.ci/run``) checks those measured within
-ten minutes; the long ones (the 100- and 200-start noise tables, an hour of CPU between them)
-are measured again by naming them.
+skips those that took longer than S seconds (and says so). A report of times (a speed
+benchmark's) is measured again when written, never compared: times differ from run to run.
+``tests/test_reports.py`` checks the cheapest on every ``make test``; ``make reports`` (in
+``.ci/run``) checks those measured within ten minutes; the long ones (the 100- and 200-start
+noise tables, an hour of CPU between them) are measured again by naming them.
 """
 
 from __future__ import annotations
@@ -39,6 +40,10 @@ def main() -> None:
     for name in names:
         path = REPORTS / f"{name}.md"
         published = read_report(path)
+        if args.check and published.timed:
+            print(f"{name}: times, not compared (python tools/reports.py {name} measures them "
+                  f"again)")
+            continue
         if args.within is not None and (published.seconds or 0) > args.within:
             print(f"{name}: skipped, it took {published.seconds:.0f} s to measure "
                   f"(python tools/reports.py --check {name})")
@@ -58,7 +63,7 @@ def main() -> None:
                                                  lineterm="")))
         else:
             path.write_text(render(published.command, now.seed, now.body, commit_of(),
-                                   seconds), encoding="utf-8")
+                                   seconds, now.timed), encoding="utf-8")
             print(f"{name}: written" + (" (the same figures)" if same else ""))
     if differ:
         sys.exit(f"{len(differ)} report(s) differ: {', '.join(differ)}")

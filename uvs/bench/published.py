@@ -32,6 +32,7 @@ class Report:
     commit: str
     body: str
     seconds: float | None = None  # the wall time it took to measure, when recorded
+    timed: bool = False  # it holds times, which differ from run to run: not compared
 
 
 def commit_of(root: Path = ROOT) -> str:
@@ -47,19 +48,24 @@ def commit_of(root: Path = ROOT) -> str:
     return head.strip() + (" with uncommitted changes" if dirty.strip() else "")
 
 
+TIMED = "times measured on this machine, not compared"
+
+
 def render(command: list[str], seed: str, body: str, commit: str,
-           seconds: float | None = None) -> str:
+           seconds: float | None = None, timed: bool = False) -> str:
     """The report's text (see the module's docstring)."""
     took = "" if seconds is None else f"; took {seconds:.0f} s"
-    return (f"{MARK}\n*Written by `{shlex.join(command)}`; seed {seed}; commit {commit}{took}.*"
-            f"\n\n{body.strip()}\n")
+    times = f"; {TIMED}" if timed else ""
+    return (f"{MARK}\n*Written by `{shlex.join(command)}`; seed {seed}; commit {commit}{took}"
+            f"{times}.*\n\n{body.strip()}\n")
 
 
 def write_report(path: str | Path, command: list[str], seed: str, body: str,
-                 seconds: float | None = None) -> None:
+                 seconds: float | None = None, timed: bool = False) -> None:
     """Write ``body`` (Markdown) as the report of ``command`` at this checkout's commit, which
     took ``seconds`` of wall time to measure (tells ``tools/reports.py`` which are cheap)."""
-    Path(path).write_text(render(command, seed, body, commit_of(), seconds), encoding="utf-8")
+    Path(path).write_text(render(command, seed, body, commit_of(), seconds, timed),
+                          encoding="utf-8")
 
 
 def read_report(path: str | Path) -> Report:
@@ -70,9 +76,11 @@ def read_report(path: str | Path) -> Report:
     head = lines[1]
     command, _, rest = head[len("*Written by `"):].partition("`; seed ")
     seed, _, commit = rest.partition("; commit ")
-    commit, _, took = commit.removesuffix(".*").partition("; took ")
+    commit = commit.removesuffix(".*")
+    timed = commit.endswith(f"; {TIMED}")
+    commit, _, took = commit.removesuffix(f"; {TIMED}").partition("; took ")
     return Report(shlex.split(command), seed, commit, "\n".join(lines[3:]).strip(),
-                  float(took.removesuffix(" s")) if took else None)
+                  float(took.removesuffix(" s")) if took else None, timed)
 
 
 def argv(program: str, args: list[str]) -> list[str]:
@@ -92,10 +100,10 @@ class Table:
     """A benchmark script's Markdown table: each row printed as it is measured, and the whole
     written as a report of the script's own command line when ``--report`` asks for one."""
 
-    def __init__(self, *head: str):
+    def __init__(self, *head: str, timed: bool = False):
         import time
 
-        self.started = time.monotonic()
+        self.started, self.timed = time.monotonic(), timed
         self.lines = list(head)
         self.seeds: list[str] = []
         print("\n".join(self.lines), flush=True)
@@ -111,4 +119,4 @@ class Table:
 
         if path:
             write_report(path, argv(sys.argv[0], sys.argv[1:]), ", ".join(self.seeds),
-                         "\n".join(self.lines), time.monotonic() - self.started)
+                         "\n".join(self.lines), time.monotonic() - self.started, self.timed)
