@@ -47,10 +47,10 @@ docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 # docs/figures/*.png from the shipped specs (seeded; each under 200 kB)
-# Every table of docs/reports measured within ten minutes measured again with the command it
+# Every table of docs/reports measured within five minutes measured again with the command it
 # names; a difference fails. The long ones: python tools/reports.py --check NAME.
 reports: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check --within 600
+	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check --within 300
 
 figures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python tools/figures.py

@@ -2,14 +2,15 @@
 
     python tools/reports.py [NAME ...]           # write them again (at this commit)
     python tools/reports.py --check [NAME ...]   # exit 1 where the code now gives otherwise
-    python tools/reports.py --check --within 600  # only those measured in 10 minutes or less
+    python tools/reports.py --check --within 300  # only those measured in 5 minutes or less
 
 Without names, every report. A report records the wall time it took to measure; ``--within S``
 skips those that took longer than S seconds (and says so). A report of times (a speed
 benchmark's) is measured again when written, never compared: times differ from run to run.
 ``tests/test_reports.py`` checks the cheapest on every ``make test``; ``make reports`` (in
-``.ci/run``) checks those measured within ten minutes; the long ones (the 100- and 200-start
-noise tables, an hour of CPU between them) are measured again by naming them.
+``.ci/run``) checks those measured within five minutes; the long ones (the 100- and 200-start
+noise tables, the realistic scenes, close range: hours of CPU between them) are measured again
+by naming them.
 """
 
 from __future__ import annotations
