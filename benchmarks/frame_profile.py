@@ -82,6 +82,7 @@ def main() -> None:
     from uvs.runs.session import logged_run
     from uvs.spec.schema import load_spec
 
+    started = time.monotonic()
     spec, text = load_spec(args.spec)
     spec = spec.model_copy(update={"servo": spec.servo.model_copy(
         update={"max_moves": args.moves})})
@@ -123,6 +124,7 @@ def main() -> None:
           f"one), {calls.get('_clean', 0)} clean images, {total:.2f} s in all")
     table = Table("| stage | s | share | ms per frame made |", "| --- | --- | --- | --- |",
                   timed=True)
+    table.started = started  # the report took both runs
     for stage, secs in sorted(parts.items(), key=lambda kv: -kv[1]):
         table.add(f"| {stage} | {secs:.2f} | {100 * secs / total:.1f}% | "
                   f"{1e3 * secs / max(images, 1):.2f} |")
