@@ -39,7 +39,6 @@ class _End(Exception):
 
 GAIN = 2.0  # per second: the error's correction, -GAIN pinv(L) omega (times servo.gain)
 FIXATION_GAIN = 4.0  # per second: the fixation error's decay, with servo.fixation
-OFF_FLOOR = 3.0  # settling: an averaged |omega| this many times its own noise is corrected
 REJECT_RATIO = 5.0  # a residual this many times its change: not used (as broyden's)
 # The secant update waits until the motion since its last update is this long (in
 # perturbation sizes; one frame's motion is a few hundredths), or, tracking a moving target,
@@ -294,7 +293,7 @@ class ContinuousController:
     def _settle(self) -> Iterator[Move]:
         """At the single-frame noise floor, as look-then-move (:mod:`uvs.servo.settle`): come
         to rest, a fresh sweep of averaged pulses, then ``settle_moves`` steps from rest to
-        rest, each measured by the mean of frames at rest; once that mean is within OFF_FLOOR
+        rest, each measured by the mean of frames at rest; once that mean is within noise.OFF_FLOOR
         times its own noise, the k-th step has gain min(1, 2 / (k + 1)) (Robbins-Monro)."""
         reason = f"|omega| = {self.norm():.3g} < tolerance {self.tolerance:.3g} (the measured " \
                  f"noise floor)"
@@ -307,7 +306,7 @@ class ContinuousController:
         omega, k = self._rest_mean, 0
         while k < self.config.settle_moves:
             step = noise.solve(jac, omega, self.perturbation, floor)
-            if np.linalg.norm(omega) <= OFF_FLOOR * floor:
+            if np.linalg.norm(omega) <= noise.OFF_FLOOR * floor:
                 step = step * noise.settle_gain(k)
                 k += 1
             step = np.clip(step, -self.step_limit, self.step_limit)
@@ -315,7 +314,7 @@ class ContinuousController:
             omega = yield from self._mean_at_rest(frames, None)
         self.outcome = Outcome("converged", f"{reason}; then {self.config.settle_moves} "
                                f"averaging moves of {frames} frames each (|omega| within "
-                               f"{OFF_FLOOR:g} x the noise of the mean {floor:.3g})",
+                               f"{noise.OFF_FLOOR:g} x the noise of the mean {floor:.3g})",
                                self.moves, self.norm(), self.best_norm, self.best_move,
                                self.frames)
 
@@ -411,13 +410,8 @@ class ContinuousController:
         return -1
 
     def _precise_frames(self) -> int:
-        """Frames to average at rest for a precise measurement: none noise-free; with noise
-        as many as bring the noise of the mean to half the tolerance, at most ``frames``
-        (as look-then-move)."""
-        if self.noise_norm <= 0:
-            return 1
-        wanted = int(np.ceil((2.0 * self.noise_norm / self.config.tolerance) ** 2))
-        return int(min(max(wanted, 1), self.config.frames))
+        """Frames to average for a precise measurement at rest, as look-then-move."""
+        return noise.precise_frames(self.noise_norm, self.config.tolerance, self.config.frames)
 
     def _sweep_frames(self, jac: np.ndarray, scale: float) -> int:
         """Frames to average at rest around a sweep's pulses: with an estimate to say how

@@ -129,13 +129,8 @@ class ServoLoop:
         return float(np.linalg.norm(self.last.omega))
 
     def precise_frames(self) -> int:
-        """Frames to average for a precise measurement at rest: none to average noise-free;
-        with measured noise as many as bring the noise of the mean to half the tolerance, at
-        most ``frames``."""
-        if self.noise_norm <= 0:
-            return 1
-        wanted = int(np.ceil((2.0 * self.noise_norm / self.config.tolerance) ** 2))
-        return int(min(max(wanted, 1), self.config.frames))
+        """Frames to average for a precise measurement at rest (:func:`noise.precise_frames`)."""
+        return noise.precise_frames(self.noise_norm, self.config.tolerance, self.config.frames)
 
     def floor(self) -> float:
         """The measurement noise in |omega| of :attr:`last` (its frames averaged)."""

@@ -9,6 +9,7 @@ import numpy as np
 
 NOISE_MARGIN = 10.0  # a deliberate move's effect should be this many times the noise
 SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 1)): Robbins-Monro
+OFF_FLOOR = 3.0  # settling: an averaged |omega| this many times its own noise is an error
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,16 @@ def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,
     u, sv, vt = np.linalg.svd(jac * scale, full_matrices=False)
     gain = sv / (sv ** 2 + noise_norm ** 2)
     return -scale * (vt.T @ (gain * (u.T @ omega)))
+
+
+def precise_frames(noise_norm: float, tolerance: float, most: int) -> int:
+    """Frames to average for a precise measurement at rest: none to average noise-free; with
+    measured noise as many as bring the noise of the mean to half the tolerance, at most
+    ``most``."""
+    if noise_norm <= 0:
+        return 1
+    wanted = int(np.ceil((2.0 * noise_norm / tolerance) ** 2))
+    return int(min(max(wanted, 1), most))
 
 
 def settle_gain(k: int) -> float:

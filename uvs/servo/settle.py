@@ -14,7 +14,7 @@ from uvs.servo.loop import ServoLoop
 from uvs.servo.stopping import Stop
 from uvs.servo.sweep import calibrate
 
-OFF_FLOOR = 3.0  # an averaged |omega| this many times its own noise is an error to correct
+OFF_FLOOR = noise.OFF_FLOOR  # an averaged |omega| this many times its own noise is corrected
 
 
 def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
