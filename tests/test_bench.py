@@ -165,7 +165,8 @@ def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
     # realisation of the noise from many places, and its rate hung on the seed. This row gave
     # 11, 7 and 0 successes of 12 for seeds 0, 3 and 7301 (intervals apart); drawn per start,
     # 10, 8 and 8. Run cheaper (all three at 12 starts: 14 s): the two seeds furthest apart
-    # before, 8 starts each (7 and 6 successes now).
+    # before, 6 starts each (5 and 4 successes now; the old streams' 11 and 0 of 12 would give
+    # Wilson intervals that do not meet at 6 starts).
     from uvs.bench.intervals import wilson
 
     spec, _ = load_spec(experiments / "fig3a.yaml")
@@ -173,9 +174,9 @@ def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
     rates = {}
     for seed in (0, 7301):
         seeded = spec.model_copy(update={"seed": seed})
-        trials = [run_job(j) for j in make_jobs(seeded, ["broyden"], [1.0], 8)]
+        trials = [run_job(j) for j in make_jobs(seeded, ["broyden"], [1.0], 6)]
         ok = sum(t.success for t in trials)
-        rates[seed] = (ok / 8, wilson(ok, 8))
+        rates[seed] = (ok / 6, wilson(ok, 6))
     for seed, (rate, _interval) in rates.items():
         for other, (_r, (low, high)) in rates.items():
             assert low <= rate <= high, (seed, other, rates)
