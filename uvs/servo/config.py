@@ -34,6 +34,7 @@ class ServoConfig:
     divergence_cycles: int = 30  # cycles without a new best error before stopping as diverged
     divergence_factor: float = 20.0  # |omega| above this times the initial: diverged at once
     lost_grace: int = 0  # moves a landmark may stay unmeasurable before the run ends lost
+    weighting: str = "none"  # noise | none: each row of omega weighted by its measured noise
     noise_samples: int = 3  # measurements at rest at the start to estimate the noise floor
     settle_moves: int = 8  # averaging moves once |omega| is at the noise floor
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement

@@ -130,6 +130,7 @@ class ContinuousController:
         self.drift: np.ndarray | None = None  # the target's motion term of omega per second
         self.last = Measurement(omega=np.zeros(0))
         self.noise_norm = 0.0
+        self.weights: np.ndarray | None = None  # weighting by noise (as ServoLoop.weights)
         self.tolerance = config.tolerance
         self.best_norm, self.best_move = np.inf, 0
         self.outcome: Outcome | None = None
@@ -189,8 +190,12 @@ class ContinuousController:
     def _record(self, displacement: np.ndarray, kind: str, axis: int | None,
                 note: str, updated: int | None) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
-        return Move(move=self.moves, kind=kind, command=displacement.copy(),
-                    omega=self.last.omega.copy(), step_limit=self.motion.vmax * self.period,
+        omega = self.last.omega.copy()
+        if self.weights is not None:  # as measured, not whitened
+            omega = omega / self.weights
+            jac = None if jac is None else jac / self.weights[:, None]
+        return Move(move=self.moves, kind=kind, command=displacement.copy(), omega=omega,
+                    step_limit=self.motion.vmax * self.period,
                     axis=axis, jacobian=jac,
                     jacobian_axes=tuple(range(self.actuators.count)) if jac is not None else (),
                     updated_column=updated, note=note, time=self.now)
@@ -223,7 +228,16 @@ class ContinuousController:
             samples.append(self.last.omega)
         floor = noise.measure_noise(samples, cfg.tolerance)
         self.noise_norm = floor.norm
-        self.tolerance = max(cfg.tolerance, 2.0 * floor.norm)
+        if cfg.weighting == "noise" and floor.norm > 0:  # as look-then-move (ServoLoop)
+            assert self.layout is not None
+            weights = noise.row_weights(floor.per_entry,
+                                        self.layout.servoed_rows(cfg.fixation))
+            self.weights = weights
+            self.noise_norm = float(np.linalg.norm(floor.per_entry * weights))
+            measured = self._measure
+            self._measure = lambda: noise.whitened(measured(), weights)
+            self.last = noise.whitened(self.last, weights)
+        self.tolerance = max(cfg.tolerance, 2.0 * self.noise_norm)
         self.omega0 = max(self.norm(), 1e-12)
         if self.norm() < self.tolerance:
             self.outcome = Outcome("converged", f"the start is already within tolerance: "

@@ -64,6 +64,10 @@ class ServoLoop:
         self._lost = 0
         self.noise = np.zeros(0)
         self.noise_norm = 0.0
+        # weighting by noise: every measurement's omega times these (whitened) once the noise
+        # is measured, so that every step, norm and update sees the whitened rows; None: as
+        # measured. Records carry omega and the Jacobian as measured.
+        self.weights: np.ndarray | None = None
         self.tolerance = config.tolerance
         self.settling = False
         self.recovered = False  # the last move lost a landmark and was undone
@@ -122,6 +126,15 @@ class ServoLoop:
                 samples.append(again.omega)
         floor = noise.measure_noise(samples, self.config.tolerance)
         self.noise, self.noise_norm = floor.per_entry, floor.norm
+        if self.config.weighting == "noise" and floor.norm > 0:
+            assert self.layout is not None
+            self.weights = noise.row_weights(floor.per_entry,
+                                             self.layout.servoed_rows(self.config.fixation))
+            self.noise = floor.per_entry * self.weights
+            self.noise_norm = float(np.linalg.norm(self.noise))
+            measured, weights = self._measure, self.weights
+            self._measure = lambda: noise.whitened(measured(), weights)
+            self.last = noise.whitened(self.last, weights)
         self.tolerance = max(self.config.tolerance, 2.0 * self.noise_norm)
 
     # -- moving --------------------------------------------------------------------------
@@ -200,6 +213,9 @@ class ServoLoop:
 
     def record(self, command, kind, axis, omega, updated, note, frames: int = 1) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
+        if self.weights is not None:  # as measured, not whitened
+            omega = omega / self.weights
+            jac = None if jac is None else jac / self.weights[:, None]
         axes = self.axes if jac is not None else ()
         return Move(move=self.moves, kind=kind, command=command.copy(), omega=omega.copy(),
                     step_limit=self.step_limit.copy(), axis=axis, jacobian=jac,

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from uvs.records import Measurement
 
 NOISE_MARGIN = 10.0  # a deliberate move's effect should be this many times the noise
 SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 1)): Robbins-Monro
@@ -30,6 +33,27 @@ def measure_noise(samples: Sequence[np.ndarray], tolerance: float) -> NoiseFloor
     if norm < 1e-3 * tolerance:
         return NoiseFloor(np.zeros_like(per_entry), 0.0)
     return NoiseFloor(per_entry, norm)
+
+
+def row_weights(per_entry: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Weights that bring every servoed row of omega (``rows``) noisier than their median row
+    down to that row's noise, ``min(1, median std / std)``: a row that is mostly noise weighs
+    what it is worth. Quieter rows keep weight one (weighting them up by their noise shrank
+    the calibration moves, sized by the weighted columns, until the other rows of those
+    columns were measured in the noise). Other rows (fixation's) and noise-free: one."""
+    per_entry = np.asarray(per_entry, float)
+    weights = np.ones_like(per_entry)
+    typical = float(np.median(per_entry[rows])) if len(rows) else 0.0
+    if typical > 0:
+        weights[rows] = np.minimum(1.0, typical / np.maximum(per_entry[rows], 1e-300))
+    return weights
+
+
+def whitened(meas: Measurement, weights: np.ndarray | None) -> Measurement:
+    """``meas`` with its omega times ``weights`` (None: as it is)."""
+    if weights is None or not meas or meas.omega.shape != weights.shape:
+        return meas
+    return dataclasses.replace(meas, omega=meas.omega * weights)
 
 
 def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,

@@ -247,6 +247,9 @@ class ServoSpec(Strict):
     # (on | off, YAML's booleans)
     latency_compensation: bool = True
     visibility: VisibilitySpec = VisibilitySpec()
+    # each row of omega weighted by its measured noise (whitened) in every step, norm and
+    # update, or as measured
+    weighting: Literal["noise", "none"] = "none"
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
@@ -466,7 +469,8 @@ class Spec(Strict):
             fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
-            noise_samples=s.noise_samples, settle_moves=s.settle_moves, frames=s.frames,
+            weighting=s.weighting, noise_samples=s.noise_samples, settle_moves=s.settle_moves,
+            frames=s.frames,
             joint_limits=s.joint_limits, target_motion=s.target_motion,
             timing=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
             exposure=s.timing.exposure, latency_compensation=s.latency_compensation,
