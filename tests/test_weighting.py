@@ -52,6 +52,12 @@ def test_the_loop_sees_whitened_rows_and_records_them_as_measured():
     # the noise floor is the whitened rows': the loud row no longer dominates it
     assert loop.noise_norm < 0.5 * np.linalg.norm(plant.std)
     record = next(loop.rest(1))
+    few = Plant(0.01, loud=10.0)
+    calls = []
+    counted = ServoLoop(lambda: calls.append(1) or few.measure(), few.actuate, ACTS,
+                        ServoConfig(weighting="noise", noise_samples=3))
+    counted.begin()  # three frames show noise; each row's is then measured from thirty
+    assert len(calls) == 30
     assert np.allclose(record.omega, plant.raw)
     assert np.allclose(loop.last.omega, plant.raw * loop.weights)
 

@@ -227,6 +227,11 @@ class ContinuousController:
             yield from self._frame(np.zeros(m), "rest", note="noise sample at rest")
             samples.append(self.last.omega)
         floor = noise.measure_noise(samples, cfg.tolerance)
+        if cfg.weighting == "noise" and floor.norm > 0:  # each row's noise, as ServoLoop
+            while len(samples) < noise.WEIGHING_SAMPLES:
+                yield from self._frame(np.zeros(m), "rest", note="noise sample at rest")
+                samples.append(self.last.omega)
+            floor = noise.measure_noise(samples, cfg.tolerance)
         self.noise_norm = floor.norm
         if cfg.weighting == "noise" and floor.norm > 0:  # as look-then-move (ServoLoop)
             assert self.layout is not None

@@ -117,7 +117,8 @@ class ServoLoop:
 
         Sets :attr:`noise` (per entry of omega), :attr:`noise_norm` and :attr:`tolerance`, the
         larger of the spec's tolerance and twice the noise norm, so that a noisy run can end
-        converged at its noise floor.
+        converged at its noise floor. Weighting by noise, with noise measured, takes
+        WEIGHING_SAMPLES in all and sets :attr:`weights`.
         """
         samples = [first.omega]
         for _ in range(max(self.config.noise_samples - 1, 0)):
@@ -125,8 +126,16 @@ class ServoLoop:
             if again and again.omega.shape == first.omega.shape:
                 samples.append(again.omega)
         floor = noise.measure_noise(samples, self.config.tolerance)
+        weighing = self.config.weighting == "noise" and floor.norm > 0
+        while weighing and len(samples) < noise.WEIGHING_SAMPLES:  # each row's noise
+            again = self._measure()
+            if not again or again.omega.shape != first.omega.shape:
+                break
+            samples.append(again.omega)
+        if weighing:
+            floor = noise.measure_noise(samples, self.config.tolerance)
         self.noise, self.noise_norm = floor.per_entry, floor.norm
-        if self.config.weighting == "noise" and floor.norm > 0:
+        if weighing and floor.norm > 0:
             assert self.layout is not None
             self.weights = noise.row_weights(floor.per_entry,
                                              self.layout.servoed_rows(self.config.fixation))

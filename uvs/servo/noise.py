@@ -12,6 +12,8 @@ from uvs.records import Measurement
 
 NOISE_MARGIN = 10.0  # a deliberate move's effect should be this many times the noise
 SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 1)): Robbins-Monro
+WEIGHING_SAMPLES = 30  # weighting by noise: frames at rest that measure each row's noise
+# (three give each row's std within a factor of two or three, and weights that are noise)
 OFF_FLOOR = 3.0  # settling: an averaged |omega| this many times its own noise is an error
 
 
