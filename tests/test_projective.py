@@ -11,6 +11,7 @@ from uvs.geometry import motion
 from uvs.spec.schema import load_spec
 from uvs.vision.affine import affine_from_points, invariants
 from uvs.vision.projective import (
+    PERSPECTIVE_GAIN,
     homography_from_invariants,
     homography_from_points,
     normalise,
@@ -129,7 +130,8 @@ def test_projective_rotation_moves_px_py_and_derivative_matches(rvc3):
         an = (normalise(plane_homography(rvc3, target, cam_p), centre, intr.width)
               - normalise(plane_homography(rvc3, target, cam_m), centre, intr.width)) / (2 * h)
         spread = homography_from_points(uv_t, uv_t, intr.width).spread
-        np.testing.assert_allclose(fd[6:], spread * an[2, :2], rtol=1e-5, atol=1e-8)
+        np.testing.assert_allclose(fd[6:], PERSPECTIVE_GAIN * spread * an[2, :2], rtol=1e-5,
+                                   atol=1e-8)
         if axis < 2:
             assert abs(fd[6 + (1 - axis)]) > 0.1  # tilting moves the perspective row
 

@@ -247,9 +247,10 @@ class ServoSpec(Strict):
     # (on | off, YAML's booleans)
     latency_compensation: bool = True
     visibility: VisibilitySpec = VisibilitySpec()
-    # each row of omega weighted by its measured noise (whitened) in every step, norm and
-    # update, or as measured
-    weighting: Literal["noise", "none"] = "none"
+    # rows of omega noisier than the typical row weighted down to it in every step, norm and
+    # update (noise), or as measured (none); auto: noise with projective appearance (whose
+    # px, py carry a gain, uvs.vision.projective), none with affine
+    weighting: Literal["auto", "noise", "none"] = "auto"
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
@@ -469,7 +470,7 @@ class Spec(Strict):
             fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
-            weighting=s.weighting, noise_samples=s.noise_samples, settle_moves=s.settle_moves,
+            weighting=self.weighting, noise_samples=s.noise_samples, settle_moves=s.settle_moves,
             frames=s.frames,
             joint_limits=s.joint_limits, target_motion=s.target_motion,
             timing=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
@@ -478,6 +479,13 @@ class Spec(Strict):
             max_acceleration=_tuple(self.robot.dynamics.max_acceleration),
             visibility=self.keeps_in_view,
             visibility_margin=s.visibility.margin)
+
+    @property
+    def weighting(self) -> str:
+        """servo.weighting with auto resolved: noise with projective appearance, else none."""
+        if self.servo.weighting == "auto":
+            return "noise" if self.appearance == "projective" else "none"
+        return self.servo.weighting
 
     @property
     def keeps_in_view(self) -> bool:

@@ -11,14 +11,23 @@ At the centroid (``x = 0``) the current image point is ``c + W t`` and the map's
 ``M = A - t p^T``: the first six parameters are the affine invariants of ``(M, W t)`` (for an
 affine ``H`` exactly today's omega; near the target div, curl, def1, def2 agree to second
 order, while tx, ty, the image of the target centroid rather than the mean of the current
-vertices, agree to first order), and ``(px, py) = s p``: the perspective row in
+vertices, agree to first order), and ``(px, py) = g s p``: the perspective row in
 width-normalised coordinates times the landmark's spread ``s`` (the RMS distance of its target
-view from its centroid, over the image width).
+view from its centroid, over the image width) and a gain ``g`` (``PERSPECTIVE_GAIN``).
 
 Why ``s p`` and not ``p``: ``p . x`` is the relative change of scale across the landmark, so
 ``s p`` is dimensionless like div and def, and pixel noise disturbs it as much as it disturbs
 them (``p`` alone carries ``1 / s`` times more noise: with it, broyden at 0.5 px succeeded in
 66% / 20% of fig3a / fig3b starts; with ``s p``, 100% / 100%).
+
+Why ``PERSPECTIVE_GAIN`` times that: near a landmark's weak-perspective mirror viewpoint the six
+affine parameters are nearly met by a move towards the mirror, and only ``px, py`` tell the two
+apart. At unit gain they are small beside the others (0.06-0.13 against |omega| 0.47-1.3 at the
+fig6a positions that pointed away) and the least-squares step followed the six: 6.3% / 1.6% /
+0% of fig6a's movement field at z = -5 / -10 / -15 pointed away from the target; at gain 2
+1.1% / 0% / 0%, at 2.5 none (fig6b none at any gain). Their noise grows by the gain as well,
+which weighting by noise (``servo.weighting``, on by default with projective appearance) takes
+back off.
 """
 
 from __future__ import annotations
@@ -28,6 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvs.vision.affine import Affine, affine_from_invariants, affine_from_points, invariants
+
+PERSPECTIVE_GAIN = 2.5  # px, py = gain x spread x the perspective row (see above)
 
 
 @dataclass(frozen=True)
@@ -87,7 +98,8 @@ def projective_invariants(hom: Homography) -> np.ndarray:
     h = hom.matrix
     a, t, p = h[:2, :2], h[:2, 2], h[2, :2]
     m = a - np.outer(t, p)
-    return np.concatenate([invariants(Affine(m, t * hom.width), hom.width), p * hom.spread])
+    return np.concatenate([invariants(Affine(m, t * hom.width), hom.width),
+                           PERSPECTIVE_GAIN * hom.spread * p])
 
 
 def homography_from_invariants(omega: np.ndarray, centre: np.ndarray, width: float,
@@ -95,7 +107,7 @@ def homography_from_invariants(omega: np.ndarray, centre: np.ndarray, width: flo
     """Inverse of :func:`projective_invariants`."""
     omega = np.asarray(omega, float)
     aff = affine_from_invariants(omega[:6], width)
-    t, p = aff.translation / width, omega[6:8] / spread
+    t, p = aff.translation / width, omega[6:8] / (PERSPECTIVE_GAIN * spread)
     a = aff.matrix + np.outer(t, p)
     return Homography(np.block([[a, t[:, None]], [p[None, :], np.ones((1, 1))]]),
                       np.asarray(centre, float), width, spread)
