@@ -24,9 +24,9 @@ from uvs.vision import projective
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def cosines(samples, field, depth: int) -> list[tuple[float, float, float, float, float]]:
-    """Per away position at ``depth``: |px, py|, |omega| and the three steps' cosines to the
-    direction of the target."""
+def cosines(samples, field, depth: int) -> list[tuple[float, ...]]:
+    """Per away position at ``depth``: |px, py|, |omega|, its x and y, and the three steps'
+    cosines to the direction of the target."""
     out = []
     for s in samples:
         if s.index[0] != depth or not field.away[s.index]:
@@ -41,6 +41,7 @@ def cosines(samples, field, depth: int) -> list[tuple[float, float, float, float
         six = np.arange(6)
         weights = np.r_[np.ones(6), 3.0, 3.0]
         out.append((float(np.linalg.norm(omega[6:8])), float(np.linalg.norm(omega)),
+                    float(s.cam2world[0, 3]), float(s.cam2world[1, 3]),
                     cos(-np.linalg.pinv(jac[six]) @ omega[six]),
                     cos(-np.linalg.pinv(jac) @ omega),
                     cos(-np.linalg.pinv(jac * weights[:, None]) @ (omega * weights))))
@@ -72,11 +73,12 @@ def main() -> None:
     if rows:
         a = np.array(rows)
         z = field_spec.depths[0]
-        table.add(f"| at those of z = {z:g}: \\|px, py\\| | {a[:, 0].min():.2f}-"
-                  f"{a[:, 0].max():.2f} |")
+        table.add(f"| where those of z = {z:g} are | x in [{a[:, 2].min():g}, "
+                  f"{a[:, 2].max():g}], y in [{a[:, 3].min():g}, {a[:, 3].max():g}] |")
+        table.add(f"| ... \\|px, py\\| | {a[:, 0].min():.2f}-{a[:, 0].max():.2f} |")
         table.add(f"| ... \\|omega\\| | {a[:, 1].min():.2f}-{a[:, 1].max():.2f} |")
-        for k, name in ((2, "from the six affine rows"), (3, "from all eight rows"),
-                        (4, "with px, py weighted 3x")):
+        for k, name in ((4, "from the six affine rows"), (5, "from all eight rows"),
+                        (6, "with px, py weighted 3x")):
             table.add(f"| ... cosine to the target of the step {name} | {a[:, k].min():+.2f} "
                       f"to {a[:, k].max():+.2f} |")
     table.report(args.report)
