@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def cosines(samples, field, depth: int) -> list[tuple[float, ...]]:
     """Per away position at ``depth``: |px, py|, |omega|, its x and y, and the three steps'
     cosines to the direction of the target."""
-    out = []
+    out: list[tuple[float, ...]] = []
     for s in samples:
         if s.index[0] != depth or not field.away[s.index]:
             continue
