@@ -41,7 +41,7 @@ def test_rows_noisier_than_the_median_are_brought_down_to_it():
     assert np.array_equal(row_weights(np.zeros(6), np.arange(6)), np.ones(6))
 
 
-def test_the_loop_sees_whitened_rows_and_records_them_as_measured():
+def test_the_loop_sees_weighted_rows_and_records_them_as_measured():
     plant = Plant(0.01, loud=10.0)
     loop = ServoLoop(plant.measure, plant.actuate, ACTS,
                      ServoConfig(weighting="noise", noise_samples=40))
@@ -49,7 +49,7 @@ def test_the_loop_sees_whitened_rows_and_records_them_as_measured():
     assert loop.weights is not None
     assert loop.weights[:5] == pytest.approx(np.ones(5), abs=0.35)
     assert 0.05 < loop.weights[5] < 0.15  # a tenth, as sampled from 40 frames
-    # the noise floor is the whitened rows': the loud row no longer dominates it
+    # the noise floor is the weighted rows': the loud row no longer dominates it
     assert loop.noise_norm < 0.5 * np.linalg.norm(plant.std)
     record = next(loop.rest(1))
     few = Plant(0.01, loud=10.0)

@@ -191,7 +191,7 @@ class ContinuousController:
                 note: str, updated: int | None) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
         omega = self.last.omega.copy()
-        if self.weights is not None:  # as measured, not whitened
+        if self.weights is not None:  # as measured, not weighted
             omega = omega / self.weights
             jac = None if jac is None else jac / self.weights[:, None]
         return Move(move=self.moves, kind=kind, command=displacement.copy(), omega=omega,
@@ -240,8 +240,8 @@ class ContinuousController:
             self.weights = weights
             self.noise_norm = float(np.linalg.norm(floor.per_entry * weights))
             measured = self._measure
-            self._measure = lambda: noise.whitened(measured(), weights)
-            self.last = noise.whitened(self.last, weights)
+            self._measure = lambda: noise.weighted(measured(), weights)
+            self.last = noise.weighted(self.last, weights)
         self.tolerance = max(cfg.tolerance, 2.0 * self.noise_norm)
         self.omega0 = max(self.norm(), 1e-12)
         if self.norm() < self.tolerance:

@@ -64,8 +64,8 @@ class ServoLoop:
         self._lost = 0
         self.noise = np.zeros(0)
         self.noise_norm = 0.0
-        # weighting by noise: every measurement's omega times these (whitened) once the noise
-        # is measured, so that every step, norm and update sees the whitened rows; None: as
+        # weighting by noise: every measurement's omega times these once the noise is
+        # measured, so that every step, norm and update sees the weighted rows; None: as
         # measured. Records carry omega and the Jacobian as measured.
         self.weights: np.ndarray | None = None
         self.tolerance = config.tolerance
@@ -142,8 +142,8 @@ class ServoLoop:
             self.noise = floor.per_entry * self.weights
             self.noise_norm = float(np.linalg.norm(self.noise))
             measured, weights = self._measure, self.weights
-            self._measure = lambda: noise.whitened(measured(), weights)
-            self.last = noise.whitened(self.last, weights)
+            self._measure = lambda: noise.weighted(measured(), weights)
+            self.last = noise.weighted(self.last, weights)
         self.tolerance = max(self.config.tolerance, 2.0 * self.noise_norm)
 
     # -- moving --------------------------------------------------------------------------
@@ -222,7 +222,7 @@ class ServoLoop:
 
     def record(self, command, kind, axis, omega, updated, note, frames: int = 1) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
-        if self.weights is not None:  # as measured, not whitened
+        if self.weights is not None:  # as measured, not weighted
             omega = omega / self.weights
             jac = None if jac is None else jac / self.weights[:, None]
         axes = self.axes if jac is not None else ()

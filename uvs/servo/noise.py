@@ -51,7 +51,7 @@ def row_weights(per_entry: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return weights
 
 
-def whitened(meas: Measurement, weights: np.ndarray | None) -> Measurement:
+def weighted(meas: Measurement, weights: np.ndarray | None) -> Measurement:
     """``meas`` with its omega times ``weights`` (None: as it is)."""
     if weights is None or not meas or meas.omega.shape != weights.shape:
         return meas

@@ -22,10 +22,11 @@ them (``p`` alone carries ``1 / s`` times more noise: with it, broyden at 0.5 px
 
 Why ``PERSPECTIVE_GAIN`` times that: near a landmark's weak-perspective mirror viewpoint the six
 affine parameters are nearly met by a move towards the mirror, and only ``px, py`` tell the two
-apart. At unit gain they are small beside the others (0.06-0.13 against |omega| 0.47-1.3 at the
-fig6a positions that pointed away) and the least-squares step followed the six: 6.3% / 1.6% /
-0% of fig6a's movement field at z = -5 / -10 / -15 pointed away from the target; at gain 2
-1.1% / 0% / 0%, at 2.5 none (fig6b none at any gain). Their noise grows by the gain as well,
+apart. At unit gain they are small beside the others (|px, py| 0.12-0.15 against |omega|
+0.47-1.31 at the fig6a positions of z = -5 that pointed away) and the least-squares step
+followed the six: 6.3% / 1.6% / 0% of fig6a's movement field at z = -5 / -10 / -15 pointed away
+from the target; at gain 2 1.1% / 0% / 0%, at 2.5 none (fig6b none at gains 1, 2.5 and 3;
+``python benchmarks/quiver_away.py --gain G``). Their noise grows by the gain as well,
 which weighting by noise (``servo.weighting``, on by default with projective appearance) takes
 back off.
 """
