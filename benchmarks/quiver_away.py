@@ -5,7 +5,7 @@ with px, py weighted three times).
 
     python benchmarks/quiver_away.py [--gain 1] [--perturbation-scale 0.1] [--report F.md]
 
-``--gain`` sets px, py's gain (``uvs.vision.projective.PERSPECTIVE_GAIN``) for this process;
+``--gain`` sets px, py's gain (``uvs.vision.projective.PERSPECTIVE_GAIN``) while it measures;
 ``--perturbation-scale`` scales the calibration moves, to show whether their size matters.
 """
 
@@ -54,7 +54,15 @@ def main() -> None:
     ap.add_argument("--perturbation-scale", type=float, default=1.0)
     ap.add_argument("--report", help="write the table to this Markdown report as well")
     args = ap.parse_args()
+    kept = projective.PERSPECTIVE_GAIN
     projective.PERSPECTIVE_GAIN = args.gain
+    try:  # tools/reports.py runs this script in the process that measures other reports
+        measure(args)
+    finally:
+        projective.PERSPECTIVE_GAIN = kept
+
+
+def measure(args: argparse.Namespace) -> None:
     spec, _ = load_spec(ROOT / "experiments/fig6a.yaml")
     spec = with_appearance(spec, "projective")
     p = spec.servo.perturbation

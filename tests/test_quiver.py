@@ -95,3 +95,26 @@ def test_data_round_trip_and_log_replay(experiments, tmp_path, suffix):
 def test_quiver_rejects_the_arm(experiments):
     out = CliRunner().invoke(main, ["quiver", str(experiments / "fig4.yaml")])
     assert out.exit_code == 2 and "robot.model" in out.output
+
+
+def test_quiver_away_leaves_the_perspective_gain_as_it_found_it(monkeypatch):
+    # tools/reports.py runs benchmark scripts in its own process: a gain left at the script's
+    # --gain made the projective quiver reports measured after it in CI differ (6.3% away)
+    import sys
+    from pathlib import Path
+
+    from uvs.vision import projective
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import quiver_away
+
+    def fail(*_args, **_kwargs):
+        assert projective.PERSPECTIVE_GAIN == 1.0  # the script's gain while it measures
+        raise RuntimeError("no field")
+
+    kept = projective.PERSPECTIVE_GAIN
+    monkeypatch.setattr(quiver_away, "compute_field", fail)
+    monkeypatch.setattr(sys, "argv", ["quiver_away.py", "--gain", "1"])
+    with pytest.raises(RuntimeError, match="no field"):
+        quiver_away.main()
+    assert projective.PERSPECTIVE_GAIN == kept
