@@ -232,16 +232,13 @@ class ContinuousController:
                 yield from self._frame(np.zeros(m), "rest", note="noise sample at rest")
                 samples.append(self.last.omega)
             floor = noise.measure_noise(samples, cfg.tolerance)
-        self.noise_norm = floor.norm
         if cfg.weighting == "noise" and floor.norm > 0:  # as look-then-move (ServoLoop)
             assert self.layout is not None
-            weights = noise.row_weights(floor.per_entry,
-                                        self.layout.servoed_rows(cfg.fixation))
-            self.weights = weights
-            self.noise_norm = float(np.linalg.norm(floor.per_entry * weights))
-            measured = self._measure
+            weights, floor = noise.weigh(floor, self.layout.servoed_rows(cfg.fixation))
+            measured, self.weights = self._measure, weights
             self._measure = lambda: noise.weighted(measured(), weights)
             self.last = noise.weighted(self.last, weights)
+        self.noise_norm = floor.norm
         self.tolerance = max(cfg.tolerance, 2.0 * self.noise_norm)
         self.omega0 = max(self.norm(), 1e-12)
         if self.norm() < self.tolerance:

@@ -134,16 +134,13 @@ class ServoLoop:
             samples.append(again.omega)
         if weighing:
             floor = noise.measure_noise(samples, self.config.tolerance)
-        self.noise, self.noise_norm = floor.per_entry, floor.norm
         if weighing and floor.norm > 0:
             assert self.layout is not None
-            self.weights = noise.row_weights(floor.per_entry,
-                                             self.layout.servoed_rows(self.config.fixation))
-            self.noise = floor.per_entry * self.weights
-            self.noise_norm = float(np.linalg.norm(self.noise))
-            measured, weights = self._measure, self.weights
+            weights, floor = noise.weigh(floor, self.layout.servoed_rows(self.config.fixation))
+            measured, self.weights = self._measure, weights
             self._measure = lambda: noise.weighted(measured(), weights)
             self.last = noise.weighted(self.last, weights)
+        self.noise, self.noise_norm = floor.per_entry, floor.norm
         self.tolerance = max(self.config.tolerance, 2.0 * self.noise_norm)
 
     # -- moving --------------------------------------------------------------------------

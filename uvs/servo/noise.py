@@ -51,6 +51,14 @@ def row_weights(per_entry: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return weights
 
 
+def weigh(floor: NoiseFloor, rows: np.ndarray) -> tuple[np.ndarray, NoiseFloor]:
+    """Weighting by noise from a measured ``floor``: the weights (:func:`row_weights` over the
+    servoed ``rows``) and the floor of the weighted rows."""
+    weights = row_weights(floor.per_entry, rows)
+    per_entry = floor.per_entry * weights
+    return weights, NoiseFloor(per_entry, float(np.linalg.norm(per_entry)))
+
+
 def weighted(meas: Measurement, weights: np.ndarray | None) -> Measurement:
     """``meas`` with its omega times ``weights`` (None: as it is)."""
     if weights is None or not meas or meas.omega.shape != weights.shape:
