@@ -52,13 +52,20 @@ def test_noise_is_drawn_where_the_features_read_and_the_rest_when_looked_at(expe
         return frame[y, x].astype(float) - clean.image[y.start - ry:y.stop - ry,
                                                        x.start - rx:x.stop - rx]
 
-    assert np.ptp(frame[ry:ry + 40, rx:rx + 40]) == 0  # not drawn yet: the plain fill
+    assert np.ptp(frame[ry:ry + 40, rx:rx + 40]) == 0  # not drawn yet
     inside = residual(slice(y0, y1), slice(x0, x1))
     assert 7.0 < inside.std() < 9.0
     kept = frame[y0:y1, x0:x1].copy()
     scene.frames.complete()
     assert 7.0 < residual(slice(ry, ry + 40), slice(rx, rx + 40)).std() < 9.0
     assert np.array_equal(frame[y0:y1, x0:x1], kept)  # what was measured stays
+    # beyond the clean region the canvas is the background's grey, as a whole frame has it
+    beyond = np.ones(frame.shape, bool)
+    beyond[ry:ry + clean.image.shape[0], rx:rx + clean.image.shape[1]] = False
+    assert beyond.any()
+    whole = scene.frames.frame(pose)
+    assert np.array_equal(frame[beyond], whole[beyond])
+    assert np.ptp(frame[beyond]) == 0
 
 
 def test_measurements_do_not_depend_on_looking_at_the_frames(experiments):
@@ -144,16 +151,16 @@ def test_the_median_of_mono8_values_is_numpys():
 def test_labels_and_boxes_are_cv2s_with_statistics():
     import cv2
 
-    from uvs.vision.contours import boxes, label
+    from uvs.vision.contours import box_of, label
 
     rng = np.random.default_rng(2)
-    for _ in range(10):
-        noise = (rng.random((120, 150)) * 255).astype(np.uint8)
+    # small masks take uint16 labels, the 600 x 520 one int32 (labels that may not fit)
+    for shape in [(120, 150)] * 9 + [(520, 600)]:
+        noise = (rng.random(shape) * 255).astype(np.uint8)
         mask = (cv2.GaussianBlur(noise, (0, 0), rng.uniform(1, 4)) > 128).astype(np.uint8)
         n, labels_cv, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         labels, areas = label(mask)
         assert np.array_equal(labels, labels_cv)
         assert np.array_equal(areas, stats[:, cv2.CC_STAT_AREA])
-        found = boxes(labels)
         for i in range(1, n):
-            assert found[i - 1] == tuple(stats[i, :4])
+            assert box_of(labels, i) == tuple(stats[i, :4])

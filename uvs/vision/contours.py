@@ -12,7 +12,6 @@ from functools import cached_property
 
 import cv2
 import numpy as np
-from scipy import ndimage
 from scipy.optimize import linear_sum_assignment
 
 from uvs.errors import TargetViewError
@@ -75,18 +74,22 @@ def frame_size(inset: tuple[int, int, int, int] | None,
 def label(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The 8-connected components of a 0/1 mono8 mask: its labels (0 the background), as
     ``cv2.connectedComponentsWithStats`` gives them, and every label's area (int32, as cv2
-    counts them), without cv2's statistics pass (four times the labelling's cost here); the
-    components' boxes come from :func:`boxes` where they are needed."""
+    counts them), without cv2's statistics pass (four times the labelling's cost here): the
+    labels as uint16 where they fit, counted by cv2's histogram; the components' boxes come
+    from :func:`box_of` where they are needed."""
+    h, w = mask.shape
+    if ((h + 1) // 2) * ((w + 1) // 2) < 65535:  # every label fits in uint16
+        n, labels = cv2.connectedComponents(mask, connectivity=8, ltype=cv2.CV_16U)
+        sizes = cv2.calcHist([labels], [0], None, [n], [0, n]).ravel()
+        return labels, sizes.astype(np.int32)
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     return labels, np.bincount(labels.ravel(), minlength=n).astype(np.int32)
 
 
-def boxes(labels: np.ndarray) -> list[tuple[int, int, int, int]]:
-    """(x, y, width, height) of every component (index ``i - 1`` for label ``i``), in one pass
-    over the labels (as cv2's statistics give them)."""
-    return [(0, 0, 0, 0) if s is None else
-            (s[1].start, s[0].start, s[1].stop - s[1].start, s[0].stop - s[0].start)
-            for s in ndimage.find_objects(labels)]
+def box_of(labels: np.ndarray, i: int) -> tuple[int, int, int, int]:
+    """(x, y, width, height) of component ``i`` of ``labels`` (as cv2's statistics give it)."""
+    x, y, w, h = cv2.boundingRect((labels == i).view(np.uint8))
+    return x, y, w, h
 
 
 def extract_regions(image: np.ndarray, count: int,
@@ -131,9 +134,8 @@ def _regions(image: np.ndarray, count: int, inset: tuple[int, int, int, int] | N
     frame = inset or (0, 0, w, h)
     kernel = np.ones((2 * MARGIN + 1, 2 * MARGIN + 1), np.uint8)
     out = []
-    found = boxes(labels) if order else []
     for i in order:
-        cx, cy, cw, ch = found[i - 1]
+        cx, cy, cw, ch = box_of(labels, i)
         x0, y0 = max(x + cx - MARGIN, 0), max(y + cy - MARGIN, 0)
         x1, y1 = min(x + cx + cw + MARGIN, w), min(y + cy + ch + MARGIN, h)
         local = np.zeros((y1 - y0, x1 - x0), np.uint8)
@@ -211,7 +213,8 @@ class ContourFeatures:
             if self.bounded and c.touches_border:
                 return Measurement(np.zeros(0), ok=False,
                                    reason=f"landmark {i} is partly outside the image")
-            est = affine_from_moments(t.moments, c.moments, target_whitened=t.whitened)
+            est = affine_from_moments(t.moments, c.moments, target_whitened=t.whitened,
+                                      current_whitened=c.whitened)
             if not est:
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
             if not self.aligners:

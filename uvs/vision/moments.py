@@ -180,16 +180,19 @@ class AffineEstimate:
 
 
 def affine_from_moments(target: Moments, current: Moments, ambiguity: float = AMBIGUITY,
-                        target_whitened: np.ndarray | None = None) -> AffineEstimate:
+                        target_whitened: np.ndarray | None = None,
+                        current_whitened: np.ndarray | None = None) -> AffineEstimate:
     """Affine map from the target region to the current one (see module docstring).
 
-    ``target_whitened`` may pass the target's complex moments when they are computed once.
+    ``target_whitened`` and ``current_whitened`` may pass the regions' complex moments
+    (:func:`complex_moments` of their :func:`whitening`) where they are computed already.
     """
     if target.area <= 0 or current.area <= 0:
         return AffineEstimate(np.eye(2), np.zeros(2), 0.0, False, "empty region")
     w1, w2 = whitening(target), whitening(current)
     c1 = complex_moments(target, w1) if target_whitened is None else target_whitened
-    fit = fit_rotation(c1, complex_moments(current, w2))
+    c2 = complex_moments(current, w2) if current_whitened is None else current_whitened
+    fit = fit_rotation(c1, c2)
     c, s = np.cos(fit.theta), np.sin(fit.theta)
     matrix = np.linalg.solve(w2, np.array([[c, -s], [s, c]]) @ w1)
     translation = current.centroid - target.centroid

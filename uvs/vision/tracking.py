@@ -29,7 +29,7 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
-from uvs.vision.contours import Region, boxes, corners, frame_size, label
+from uvs.vision.contours import Region, box_of, corners, frame_size, label
 from uvs.vision.moments import AffineEstimate, affine_from_moments, image_moments
 from uvs.vision.outline import iso_outline
 
@@ -78,6 +78,31 @@ def median_u8(values: np.ndarray) -> float:
     return (int(np.searchsorted(below, n // 2 - 1, side="right")) + upper) / 2.0
 
 
+SQUARE = np.ones((3, 3), np.uint8)
+
+
+def _above(image: np.ndarray, level: float) -> np.ndarray:
+    """0/1 mono8 mask of ``image > level`` (mono8 ``image``, any real ``level``)."""
+    return cv2.threshold(image, float(np.floor(level)), 1, cv2.THRESH_BINARY)[1]
+
+
+def _below(image: np.ndarray, level: float) -> np.ndarray:
+    """0/1 mono8 mask of ``image < level`` (mono8 ``image``, any real ``level``)."""
+    return cv2.threshold(image, float(np.ceil(level)) - 1.0, 1, cv2.THRESH_BINARY_INV)[1]
+
+
+def _median_in(values: np.ndarray, mask: np.ndarray) -> float:
+    """:func:`median_u8` of the mono8 ``values`` where the 0/1 ``mask`` is set, from cv2's
+    histogram of them."""
+    counts = cv2.calcHist([values], [0], mask, [256], [0, 256]).ravel()
+    below = np.cumsum(counts.astype(np.int64))
+    n = int(below[-1])
+    upper = int(np.searchsorted(below, n // 2, side="right"))
+    if n % 2:
+        return float(upper)
+    return (int(np.searchsorted(below, n // 2 - 1, side="right")) + upper) / 2.0
+
+
 def _signature_distance(a: Region, b: Region) -> float:
     return float(np.abs(np.log(a.signature + 1e-3) - np.log(b.signature + 1e-3)).sum())
 
@@ -102,44 +127,46 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
     smooth = cv2.GaussianBlur(crop, (0, 0), 1.0)
     if level is None:
         level, _ = cv2.threshold(smooth, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-    mask = (smooth > level) if bright else (smooth < level)
+    mask = _above(smooth, level) if bright else _below(smooth, level)
     if band is not None:
-        mask &= (smooth > band[0]) & (smooth < band[1])
+        mask &= _above(smooth, band[0]) & _below(smooth, band[1])
     if neck:
-        mask = _split_necks(mask, neck)
-    labels, sizes = label(mask.view(np.uint8))
+        mask = _split_necks(mask.view(bool), neck).view(np.uint8)
+    labels, sizes = label(mask)
     kernel = np.ones((2 * EDGE + 1, 2 * EDGE + 1), np.uint8)
     wide = np.ones((4 * EDGE + 1, 4 * EDGE + 1), np.uint8)
     h, w = crop.shape
     out = []
     fits = (sizes >= max(MIN_AREA, areas[0])) & (sizes <= areas[1])
     fits[0] = False  # the background
-    found = boxes(labels) if fits.any() else []
     for i in np.flatnonzero(fits):
-        cx, cy, cw, ch = found[i - 1]
+        cx, cy, cw, ch = box_of(labels, int(i))
         pad = 2 * EDGE + 1
         bx0, by0 = max(cx - pad, 0), max(cy - pad, 0)
         bx1, by1 = min(cx + cw + pad, w), min(cy + ch + pad, h)
-        comp = (labels[by0:by1, bx0:bx1] == i).astype(np.uint8)
+        comp = (labels[by0:by1, bx0:bx1] == i).view(np.uint8)
         mono = crop[by0:by1, bx0:bx1]
-        grey = mono.astype(float)
         near = cv2.dilate(comp, kernel)
-        around = cv2.dilate(comp, wide).astype(bool) & ~near.astype(bool)
-        inner = cv2.erode(comp, np.ones((3, 3), np.uint8)).astype(bool)
-        fg = median_u8(mono[inner]) if inner.any() else median_u8(mono[comp > 0])
-        bg = median_u8(mono[around]) if around.any() else float(level)
+        around = cv2.dilate(comp, wide) - near  # 0/1: near lies inside it
+        inner = cv2.erode(comp, SQUARE)
+        fg = _median_in(mono, inner) if inner.any() else _median_in(mono, comp)
+        bg = _median_in(mono, around) if around.any() else float(level)
         if abs(fg - bg) < 1.0:
             continue
         # the background under the edge band, filled in from the pixels just outside it
         # (normalised convolution), so that a textured background does not leak into the
         # edge's weights
-        out_mask = (~near.astype(bool)).astype(np.float32)
+        out_mask = (1 - near).astype(np.float32)
         den = cv2.GaussianBlur(out_mask, (0, 0), BACKGROUND_SIGMA)
-        num = cv2.GaussianBlur(grey.astype(np.float32) * out_mask, (0, 0), BACKGROUND_SIGMA)
-        local = np.where(den > 1e-3, num / np.maximum(den, 1e-3), bg).astype(float)
+        num = cv2.GaussianBlur(mono.astype(np.float32) * out_mask, (0, 0), BACKGROUND_SIGMA)
+        # the weights: 1 inside, 0 outside the edge band, and on it the contrast against
+        # that background (computed on the band's pixels only)
+        weights = inner.astype(float)
+        edge = (near > inner).nonzero()
+        den_e, num_e = den[edge], num[edge]
+        local = np.where(den_e > 1e-3, num_e / np.maximum(den_e, 1e-3), bg).astype(float)
         span = np.where(np.abs(fg - local) < 1.0, np.sign(fg - bg) or 1.0, fg - local)
-        weights = np.clip((grey - local) / span, 0.0, 1.0) * near
-        weights[inner] = 1.0  # inside is the landmark, whatever its texture or noise
+        weights[edge] = np.clip((mono[edge] - local) / span, 0.0, 1.0)
         if neck:  # what was split off is not the landmark's edge
             sub = labels[by0:by1, bx0:bx1]
             weights[(sub > 0) & (sub != i)] = 0.0
@@ -433,7 +460,8 @@ class TrackedContours:
                 break
             c = cands[j]
             est = affine_from_moments(track.target.moments, c.moments,
-                                      target_whitened=track.target.whitened)
+                                      target_whitened=track.target.whitened,
+                                      current_whitened=c.whitened)
             checked.append((score, c, est, shape_mismatch(
                 track.outline, track.target, c, est.matrix, est.translation)))
         return checked

@@ -86,8 +86,9 @@ class Frames:
         if clean.exact and self.grey_noise <= 0:
             self._pending = None
             return clean.image  # shared: a frame is never written to
-        out = self._base(clean, gain)
         read = clean.region if window is None else intersect(window, clean.region)
+        # the pixels beyond ``read`` are filled in by complete(), if the frame is looked at
+        out = self._base(clean, gain, later=read != clean.region)
         if read is not None:
             self._noisy(out, clean, gain, read, self.rng)
         self._pending = None if read == clean.region else (out, clean, gain, read)
@@ -100,13 +101,12 @@ class Frames:
             return
         out, clean, gain, read = self._pending
         self._pending = None
-        if read is None:
-            self._noisy(out, clean, gain, clean.region, self.view_rng)
-            return
-        x0, y0, x1, y1 = read
-        kept = out[y0:y1, x0:x1].copy()
+        kept = None if read is None else out[read[1]:read[3], read[0]:read[2]].copy()
+        if not clean.exact:
+            out[...] = self._fill(clean, gain)
         self._noisy(out, clean, gain, clean.region, self.view_rng)
-        out[y0:y1, x0:x1] = kept
+        if read is not None:
+            out[read[1]:read[3], read[0]:read[2]] = kept
 
     def drop(self) -> None:
         """The last frame will not be looked at."""
@@ -128,10 +128,19 @@ class Frames:
         self._noisy(out, clean, gain, clean.region, self.rng, self.grey_noise / np.sqrt(frames))
         return out
 
-    def _base(self, clean: Clean, gain: float) -> np.ndarray:
+    def _base(self, clean: Clean, gain: float, later: bool = False) -> np.ndarray:
+        """The frame before its noise: the clean image of a plain scene, else the fill grey
+        beyond the clean region (zeros, not yet filled, where ``later`` pixels are left to
+        :meth:`complete`: a canvas the camera mostly does not read)."""
         if clean.exact:
             return clean.image.copy()
-        return np.full(self.shape, np.clip(np.rint(clean.fill * gain), 0, 255), np.uint8)
+        if later:
+            return np.zeros(self.shape, np.uint8)
+        return np.full(self.shape, self._fill(clean, gain), np.uint8)
+
+    @staticmethod
+    def _fill(clean: Clean, gain: float) -> np.uint8:
+        return np.uint8(np.clip(np.rint(clean.fill * gain), 0, 255))
 
     def _noisy(self, out: np.ndarray, clean: Clean, gain: float, box: Box,
                rng: np.random.Generator, std: float | None = None) -> None:
@@ -142,10 +151,7 @@ class Frames:
         src = clean.image[y0 - ry:y1 - ry, x0 - rx:x1 - rx]
         std = self.grey_noise if std is None else std
         level = grey(src.shape, std, rng) if std > 0 else np.zeros(src.shape, np.float32)
-        if clean.exact:
-            level += src
-        else:
-            cv2.scaleAdd(src, gain, level, dst=level)
-        np.rint(level, out=level)
-        np.clip(level, 0, 255, out=level)
-        out[y0:y1, x0:x1] = level
+        # src times the gain plus the noise, rounded to the nearest (half to even) and
+        # saturated to mono8, in one pass
+        cv2.addWeighted(src, 1.0 if clean.exact else gain, level, 1.0, 0.0,
+                        dst=out[y0:y1, x0:x1], dtype=cv2.CV_8U)

@@ -162,12 +162,14 @@ def coverage(uv: np.ndarray, height: int, width: int) -> tuple[np.ndarray, int, 
     d, f = dy[e] * (t1 - t0), xm - np.floor(xm)
     keep = (r >= 0) & (r < bh) & (c < bw)  # pieces right of the box do not reach into it
     r, c, d, f = r[keep], c[keep], d[keep], f[keep]
-    acc = np.zeros((bh, bw + 2))
     left = c < 0  # pieces left of the box cover all of its row
-    np.add.at(acc, (r[left], 0), d[left])
     inside = ~left
-    np.add.at(acc, (r[inside], c[inside] + 1), d[inside] * (1.0 - f[inside]))
-    np.add.at(acc, (r[inside], c[inside] + 2), d[inside] * f[inside])
+    # each piece's share added to its cells of the (bh, bw + 2) accumulator, in one pass (the
+    # sums in the order of the pieces, as repeated np.add.at would make them)
+    row = (r * (bw + 2))
+    cells = np.concatenate([row[left], row[inside] + c[inside] + 1, row[inside] + c[inside] + 2])
+    shares = np.concatenate([d[left], d[inside] * (1.0 - f[inside]), d[inside] * f[inside]])
+    acc = np.bincount(cells, shares, minlength=bh * (bw + 2)).reshape(bh, bw + 2)
     cov = np.abs(np.cumsum(acc, axis=1))[:, 1:bw + 1]
     return np.clip(cov, 0.0, 1.0), r0, c0
 
