@@ -52,7 +52,13 @@ def test_noise_is_drawn_where_the_features_read_and_the_rest_when_looked_at(expe
         return frame[y, x].astype(float) - clean.image[y.start - ry:y.stop - ry,
                                                        x.start - rx:x.stop - rx]
 
-    assert np.ptp(frame[ry:ry + 40, rx:rx + 40]) == 0  # not drawn yet
+    inside = residual(slice(y0, y1), slice(x0, x1))
+    assert 7.0 < inside.std() < 9.0
+    # another frame draws new noise in the window and none in the corner (not drawn yet)
+    corner, window_pixels = frame[ry:ry + 40, rx:rx + 40].copy(), frame[y0:y1, x0:x1].copy()
+    frame = scene.frames.frame(pose, window)
+    assert np.array_equal(frame[ry:ry + 40, rx:rx + 40], corner)
+    assert not np.array_equal(frame[y0:y1, x0:x1], window_pixels)
     inside = residual(slice(y0, y1), slice(x0, x1))
     assert 7.0 < inside.std() < 9.0
     kept = frame[y0:y1, x0:x1].copy()

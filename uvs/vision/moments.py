@@ -29,6 +29,9 @@ class Moments:
     mu: np.ndarray  # (ORDER + 1, ORDER + 1), mu[p, q] = sum w (x - cx)^p (y - cy)^q
 
 
+_ABOVE_ORDER = np.add.outer(np.arange(ORDER + 1), np.arange(ORDER + 1)) > ORDER  # p + q
+
+
 def image_moments(weights: np.ndarray, origin: tuple[float, float] = (0.0, 0.0)) -> Moments:
     """Moments of a grey-level region: (H, W) weights in [0, 1], pixel (r, c) at (c, r) + origin.
 
@@ -47,7 +50,7 @@ def image_moments(weights: np.ndarray, origin: tuple[float, float] = (0.0, 0.0))
     py = np.vander(ys - cy, ORDER + 1, increasing=True)  # (H, ORDER + 1)
     raw = py.T @ w @ px  # raw[q, p] = sum w y^q x^p
     mu = raw.T.copy()
-    mu[np.add.outer(np.arange(ORDER + 1), np.arange(ORDER + 1)) > ORDER] = 0.0
+    mu[_ABOVE_ORDER] = 0.0
     return Moments(area, np.array([cx + origin[0], cy + origin[1]]), mu)
 
 
@@ -95,17 +98,20 @@ def complex_moments(m: Moments, w: np.ndarray) -> np.ndarray:
     ``z^p conj(z)^q`` expands binomially into central moments of order p + q.
     """
     a, b = complex(w[0, 0], w[1, 0]), complex(w[0, 1], w[1, 1])
-    ks = np.arange(ORDER + 1)
-    pa, pb = a ** ks, b ** ks
+    pa, pb = a ** _KS, b ** _KS
     qa, qb = pa.conj(), pb.conj()
     out = np.empty(len(PAIRS), complex)
-    for n, (p, q) in enumerate(PAIRS):
+    for n, (p, q, index) in enumerate(_PAIR_TERMS):
         zp = _BINOM[p] * pa[p::-1] * pb[:p + 1]  # coefficient of x^(p-k) y^k
         zq = _BINOM[q] * qa[q::-1] * qb[:q + 1]
         coef = np.convolve(zp, zq)  # coefficient of x^(p+q-k) y^k
-        deg = p + q
-        out[n] = coef @ m.mu[deg - ks[:deg + 1], ks[:deg + 1]]
+        out[n] = coef @ m.mu[index]
     return out / m.area
+
+
+_KS = np.arange(ORDER + 1)
+# each pair's (p, q) and the central moments mu[p + q - k, k] its coefficients multiply
+_PAIR_TERMS = [(p, q, (p + q - _KS[:p + q + 1], _KS[:p + q + 1])) for p, q in PAIRS]
 
 
 @dataclass(frozen=True)
@@ -155,7 +161,8 @@ def fit_rotation(c1: np.ndarray, c2: np.ndarray) -> RotationFit:
         d2 = float((z * -(k ** 2)).real.sum())
         if d2 >= 0:
             break
-        step = float(np.clip(-d1 / d2, -0.02, 0.02))
+        step = -d1 / d2  # within +-0.02 (a NaN stays one, as np.clip leaves it)
+        step = 0.02 if step > 0.02 else -0.02 if step < -0.02 else step
         theta += step
         if abs(step) < 1e-12:
             break

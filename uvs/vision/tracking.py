@@ -79,6 +79,8 @@ def median_u8(values: np.ndarray) -> float:
 
 
 SQUARE = np.ones((3, 3), np.uint8)
+NEAR = np.ones((2 * EDGE + 1, 2 * EDGE + 1), np.uint8)  # a region's edge band ...
+AROUND = np.ones((4 * EDGE + 1, 4 * EDGE + 1), np.uint8)  # ... and its surround beyond it
 
 
 def _above(image: np.ndarray, level: float) -> np.ndarray:
@@ -133,8 +135,6 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
     if neck:
         mask = _split_necks(mask.view(bool), neck).view(np.uint8)
     labels, sizes = label(mask)
-    kernel = np.ones((2 * EDGE + 1, 2 * EDGE + 1), np.uint8)
-    wide = np.ones((4 * EDGE + 1, 4 * EDGE + 1), np.uint8)
     h, w = crop.shape
     out = []
     fits = (sizes >= max(MIN_AREA, areas[0])) & (sizes <= areas[1])
@@ -146,8 +146,8 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
         bx1, by1 = min(cx + cw + pad, w), min(cy + ch + pad, h)
         comp = (labels[by0:by1, bx0:bx1] == i).view(np.uint8)
         mono = crop[by0:by1, bx0:bx1]
-        near = cv2.dilate(comp, kernel)
-        around = cv2.dilate(comp, wide) - near  # 0/1: near lies inside it
+        near = cv2.dilate(comp, NEAR)
+        around = cv2.dilate(comp, AROUND) - near  # 0/1: near lies inside it
         inner = cv2.erode(comp, SQUARE)
         fg = _median_in(mono, inner) if inner.any() else _median_in(mono, comp)
         bg = _median_in(mono, around) if around.any() else float(level)
@@ -256,12 +256,11 @@ def _split_necks(mask: np.ndarray, neck: int) -> np.ndarray:
     by the erosion grow back within the mask, and a pixel next to another core's is left out.
     Slivers thinner than twice ``neck`` that hold no core are dropped."""
     disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * neck + 1, 2 * neck + 1))
-    _, seeds = cv2.connectedComponents(cv2.erode(mask.astype(np.uint8), disk), connectivity=8)
-    grown = seeds.astype(np.float32)
-    square = np.ones((3, 3), np.uint8)
+    seeds, _ = label(cv2.erode(mask.view(np.uint8), disk))
+    grown = seeds if seeds.dtype == np.uint16 else seeds.astype(np.float32)  # cv2 dilates these
     for _ in range(neck + 1):
-        grown = np.where(mask & (grown == 0), cv2.dilate(grown, square), grown)
-    border = (cv2.dilate(grown, square) != grown) & (grown > 0)
+        grown = np.where(mask & (grown == 0), cv2.dilate(grown, SQUARE), grown)
+    border = (cv2.dilate(grown, SQUARE) != grown) & (grown > 0)
     return (grown > 0) & ~border
 
 

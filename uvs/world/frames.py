@@ -67,6 +67,10 @@ class Frames:
         self._clean: Clean | None = None
         self._pending: tuple[np.ndarray, Clean, float, Box | None] | None = None
         self.made = 0  # clean images made (the rest of the frames reused one)
+        # a frame's canvas and its noise, reused frame after frame: a fresh megabyte canvas
+        # costs more in page faults than the whole noise draw
+        self._canvas: np.ndarray | None = None
+        self._scratch: np.ndarray | None = None
 
     def clean(self, cam2world: np.ndarray) -> Clean:
         if self.jitter > 0:  # every frame's vertices move: nothing to reuse
@@ -80,15 +84,18 @@ class Frames:
 
     def frame(self, cam2world: np.ndarray, window: Box | None = None) -> np.ndarray:
         """One mono8 frame of the canvas whose pixels in ``window`` (None: all) are final; the
-        others are final once :meth:`complete` has run."""
+        others are final once :meth:`complete` has run. The array is the next frame's too:
+        copy it to keep it."""
         clean = self.clean(cam2world)
         gain = self.gain()
         if clean.exact and self.grey_noise <= 0:
             self._pending = None
             return clean.image  # shared: a frame is never written to
         read = clean.region if window is None else intersect(window, clean.region)
+        if self._canvas is None:
+            self._canvas = np.empty(self.shape, np.uint8)
         # the pixels beyond ``read`` are filled in by complete(), if the frame is looked at
-        out = self._base(clean, gain, later=read != clean.region)
+        out = self._base(clean, gain, self._canvas, later=read != clean.region)
         if read is not None:
             self._noisy(out, clean, gain, read, self.rng)
         self._pending = None if read == clean.region else (out, clean, gain, read)
@@ -124,19 +131,20 @@ class Frames:
             return np.rint(total / frames).astype(np.uint8)
         clean = self.clean(cam2world)
         gain = float(np.mean([self.gain() for _ in range(frames)]))
-        out = self._base(clean, gain)
+        out = self._base(clean, gain, np.empty(self.shape, np.uint8))
         self._noisy(out, clean, gain, clean.region, self.rng, self.grey_noise / np.sqrt(frames))
         return out
 
-    def _base(self, clean: Clean, gain: float, later: bool = False) -> np.ndarray:
-        """The frame before its noise: the clean image of a plain scene, else the fill grey
-        beyond the clean region (zeros, not yet filled, where ``later`` pixels are left to
+    def _base(self, clean: Clean, gain: float, out: np.ndarray,
+              later: bool = False) -> np.ndarray:
+        """``out`` before its noise: the clean image of a plain scene, else the fill grey
+        beyond the clean region (left as it was where ``later`` pixels are left to
         :meth:`complete`: a canvas the camera mostly does not read)."""
         if clean.exact:
-            return clean.image.copy()
-        if later:
-            return np.zeros(self.shape, np.uint8)
-        return np.full(self.shape, self._fill(clean, gain), np.uint8)
+            np.copyto(out, clean.image)
+        elif not later:
+            out.fill(self._fill(clean, gain))
+        return out
 
     @staticmethod
     def _fill(clean: Clean, gain: float) -> np.uint8:
@@ -150,7 +158,14 @@ class Frames:
         rx, ry = clean.region[:2]
         src = clean.image[y0 - ry:y1 - ry, x0 - rx:x1 - rx]
         std = self.grey_noise if std is None else std
-        level = grey(src.shape, std, rng) if std > 0 else np.zeros(src.shape, np.float32)
+        h, w = src.shape
+        if self._scratch is None or self._scratch.shape[0] < h or self._scratch.shape[1] < w:
+            self._scratch = np.empty(self.shape, np.float32)
+        level = self._scratch[:h, :w]
+        if std > 0:
+            grey(src.shape, std, rng, out=level)
+        else:
+            level.fill(0.0)
         # src times the gain plus the noise, rounded to the nearest (half to even) and
         # saturated to mono8, in one pass
         cv2.addWeighted(src, 1.0 if clean.exact else gain, level, 1.0, 0.0,

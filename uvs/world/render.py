@@ -196,10 +196,10 @@ def degrade(image: np.ndarray, blur: float = 0.0, grey_noise: float = 0.0,
 
 
 def grey(shape: tuple[int, ...], std: float, rng: np.random.Generator,
-         dtype: type = np.float32) -> np.ndarray:
+         dtype: type = np.float32, out: np.ndarray | None = None) -> np.ndarray:
     """Gaussian grey-level noise of ``std``: OpenCV's normal draw (ten times numpy's here),
-    seeded from ``rng`` each call."""
+    seeded from ``rng`` each call; into ``out`` (of ``shape``) when given."""
     cv2.setRNGSeed(int(rng.integers(2**31 - 1)))
-    noise: np.ndarray = np.empty(shape, dtype)
+    noise: np.ndarray = np.empty(shape, dtype) if out is None else out
     cv2.randn(noise, np.array([0.0]), np.array([std]))
     return noise

@@ -104,7 +104,7 @@ class Scene:
         with a scene also the background, light, distractors and exposure."""
         img = self.frames.frame(cam2world)
         self.frames.complete()
-        return img
+        return img.copy()  # the frames' canvas is the next frame's
 
     def _key(self, cam2world: np.ndarray) -> bytes:
         """What a clean image depends on: the pose and where the landmarks are."""
