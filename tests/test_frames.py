@@ -74,6 +74,28 @@ def test_noise_is_drawn_where_the_features_read_and_the_rest_when_looked_at(expe
     assert np.ptp(frame[beyond]) == 0
 
 
+def test_a_window_reaching_past_the_composed_region_reads_the_plain_fill(experiments):
+    # the tracker's window may reach past the region composed for a pose (the landmark moved):
+    # there the frame is the backdrop's plain grey, as a whole frame has it, whatever the
+    # reused canvas held before
+    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
+    scene = make_scene(spec)
+    pose = spec.cam2world("start")
+    clean = scene.frames.clean(pose)
+    rx0, ry0, rx1, ry1 = clean.region
+    h, w = scene.frames.shape
+    assert rx0 > 10 and ry0 > 10  # room beyond the region on the canvas
+    whole = scene.frames.frame(pose).copy()
+    scene.frames._canvas[:] = 7  # what an earlier frame might have left
+    window = (rx0 - 10, ry0 - 10, rx0 + 50, ry0 + 50)
+    frame = scene.frames.frame(pose, window)
+    beyond = np.zeros((h, w), bool)
+    beyond[window[1]:window[3], window[0]:window[2]] = True
+    beyond[ry0:ry1, rx0:rx1] = False
+    assert beyond.sum() == 60 * 60 - 50 * 50
+    assert np.array_equal(frame[beyond], whole[beyond])
+
+
 def test_measurements_do_not_depend_on_looking_at_the_frames(experiments):
     spec = _realistic(experiments)
     poses = [spec.cam2world("start") @ transform(np.eye(3), [0.05 * k, 0.0, 0.0])

@@ -94,8 +94,12 @@ class Frames:
         read = clean.region if window is None else intersect(window, clean.region)
         if self._canvas is None:
             self._canvas = np.empty(self.shape, np.uint8)
-        # the pixels beyond ``read`` are filled in by complete(), if the frame is looked at
+        # the pixels beyond ``read`` are filled in by complete(), if the frame is looked at;
+        # those of the window beyond the clean region are the plain fill now
         out = self._base(clean, gain, self._canvas, later=read != clean.region)
+        if window is not None and read != window:
+            x0, y0 = max(window[0], 0), max(window[1], 0)
+            out[y0:max(window[3], y0), x0:max(window[2], x0)] = self._fill(clean, gain)
         if read is not None:
             self._noisy(out, clean, gain, read, self.rng)
         self._pending = None if read == clean.region else (out, clean, gain, read)
