@@ -6,7 +6,8 @@ landmarks stay where they are, and each frame draws only its own grey noise, in 
 (OpenCV's normal draw, seeded from numpy's ``Generator`` each frame), on the pixels the
 features will read (the extractor's window: a camera's region-of-interest readout). The
 rest of the frame is filled in, from a stream of its own that no measurement depends on, only
-when the frame is looked at (the log's image).
+when the frame is looked at (the log's image). Frames are made on one canvas, reused: a frame
+holds until the next one is made (copy it to keep it).
 
 Two kinds of clean image:
 
