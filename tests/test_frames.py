@@ -182,7 +182,8 @@ def test_labels_and_boxes_are_cv2s_with_statistics():
     from uvs.vision.contours import box_of, label
 
     rng = np.random.default_rng(2)
-    # small masks take uint16 labels, the 600 x 520 one int32 (labels that may not fit)
+    # small masks are labelled as uint16, the 600 x 520 one as int32 (its labels might not
+    # fit), then made uint16 when they do
     for shape in [(120, 150)] * 9 + [(520, 600)]:
         noise = (rng.random(shape) * 255).astype(np.uint8)
         mask = (cv2.GaussianBlur(noise, (0, 0), rng.uniform(1, 4)) > 128).astype(np.uint8)
@@ -192,3 +193,11 @@ def test_labels_and_boxes_are_cv2s_with_statistics():
         assert np.array_equal(areas, stats[:, cv2.CC_STAT_AREA])
         for i in range(1, n):
             assert box_of(labels, i) == tuple(stats[i, :4])
+    # more components than uint16 holds: isolated pixels, 90,000 of them
+    mask = np.zeros((600, 600), np.uint8)
+    mask[::2, ::2] = 1
+    n, labels_cv, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    labels, areas = label(mask)
+    assert n == 90_001 and labels.dtype == np.int32
+    assert np.array_equal(labels, labels_cv)
+    assert np.array_equal(areas, stats[:, cv2.CC_STAT_AREA])

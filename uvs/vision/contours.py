@@ -83,6 +83,9 @@ def label(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         sizes = cv2.calcHist([labels], [0], None, [n], [0, n]).ravel()
         return labels, sizes.astype(np.int32)
     n, labels = cv2.connectedComponents(mask, connectivity=8)
+    if n < 65535:  # as uint16 after all: cv2 counts those ten times faster than numpy
+        labels = labels.astype(np.uint16)
+        return labels, cv2.calcHist([labels], [0], None, [n], [0, n]).ravel().astype(np.int32)
     return labels, np.bincount(labels.ravel(), minlength=n).astype(np.int32)
 
 
