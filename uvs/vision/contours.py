@@ -46,9 +46,14 @@ class Region:
     component: np.ndarray | None = None  # the thresholded component itself (0/1, at ``box``)
 
     @cached_property
+    def white(self) -> np.ndarray:
+        """(2, 2) whitening transform of the region (:func:`~uvs.vision.moments.whitening`)."""
+        return whitening(self.moments)
+
+    @cached_property
     def whitened(self) -> np.ndarray:
         """(7,) complex moments c_pq of the whitened region."""
-        return complex_moments(self.moments, whitening(self.moments))
+        return complex_moments(self.moments, self.white)
 
     @property
     def signature(self) -> np.ndarray:
@@ -217,7 +222,7 @@ class ContourFeatures:
                 return Measurement(np.zeros(0), ok=False,
                                    reason=f"landmark {i} is partly outside the image")
             est = affine_from_moments(t.moments, c.moments, target_whitened=t.whitened,
-                                      current_whitened=c.whitened)
+                                      current_whitened=c.whitened, whitenings=(t.white, c.white))
             if not est:
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
             if not self.aligners:

@@ -188,15 +188,18 @@ class AffineEstimate:
 
 def affine_from_moments(target: Moments, current: Moments, ambiguity: float = AMBIGUITY,
                         target_whitened: np.ndarray | None = None,
-                        current_whitened: np.ndarray | None = None) -> AffineEstimate:
+                        current_whitened: np.ndarray | None = None,
+                        whitenings: tuple[np.ndarray, np.ndarray] | None = None
+                        ) -> AffineEstimate:
     """Affine map from the target region to the current one (see module docstring).
 
     ``target_whitened`` and ``current_whitened`` may pass the regions' complex moments
-    (:func:`complex_moments` of their :func:`whitening`) where they are computed already.
+    (:func:`complex_moments` of their :func:`whitening`), and ``whitenings`` the two
+    whitenings, where they are computed already.
     """
     if target.area <= 0 or current.area <= 0:
         return AffineEstimate(np.eye(2), np.zeros(2), 0.0, False, "empty region")
-    w1, w2 = whitening(target), whitening(current)
+    w1, w2 = (whitening(target), whitening(current)) if whitenings is None else whitenings
     c1 = complex_moments(target, w1) if target_whitened is None else target_whitened
     c2 = complex_moments(current, w2) if current_whitened is None else current_whitened
     fit = fit_rotation(c1, c2)

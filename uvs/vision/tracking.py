@@ -113,7 +113,7 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
                 frame: tuple[int, int, int, int],
                 areas: tuple[float, float] = (MIN_AREA, np.inf),
                 level: float | None = None, band: tuple[float, float] | None = None,
-                neck: int = 0
+                neck: int = 0, memo: dict | None = None
                 ) -> tuple[list[Region], float]:
     """Regions of the landmark's polarity in ``box`` of ``image`` whose pixel count lies in
     ``areas``, and the threshold used: ``level``, or Otsu's on the box's histogram.
@@ -121,14 +121,21 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
     Two ways to split off a region that touches the landmark: ``band`` keeps only the pixels
     whose grey lies in it (around the landmark's own), for a neighbour of another grey;
     ``neck`` (px) separates regions joined by a neck narrower than twice it, for a neighbour of
-    the same grey, and gives the other side no weight."""
+    the same grey, and gives the other side no weight. ``memo`` (a dict, empty at first) keeps
+    the smoothed box and its Otsu threshold for the next trial on the same image and box."""
     x0, y0, x1, y1 = box
     crop = image[y0:y1, x0:x1]
     if crop.size < 16:
         return [], float("nan")
-    smooth = cv2.GaussianBlur(crop, (0, 0), 1.0)
+    memo = {} if memo is None else memo
+    if memo.get("box") != box:
+        memo.clear()
+        memo["box"], memo["smooth"] = box, cv2.GaussianBlur(crop, (0, 0), 1.0)
+    smooth = memo["smooth"]
     if level is None:
-        level, _ = cv2.threshold(smooth, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+        if "otsu" not in memo:
+            memo["otsu"] = cv2.threshold(smooth, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)[0]
+        level = memo["otsu"]
     mask = _above(smooth, level) if bright else _below(smooth, level)
     if band is not None:
         mask &= _above(smooth, band[0]) & _below(smooth, band[1])
@@ -178,7 +185,7 @@ def _candidates(image: np.ndarray, box: tuple[int, int, int, int], bright: bool,
         box_i = (int(x0 + cx - EDGE), int(y0 + cy - EDGE), int(x0 + cx + cw + EDGE),
                  int(y0 + cy + ch + EDGE))
         # the component itself, for the shape check (within the region's own box)
-        shape = (labels[max(cy, 0):cy + ch, max(cx, 0):cx + cw] == i).astype(np.uint8)
+        shape = comp[cy - by0:cy - by0 + ch, cx - bx0:cx - bx0 + cw].copy()
         out.append(Region(m, bool(touches), box_i, shape, abs(fg - bg), fg))
     return out, float(level)
 
@@ -434,12 +441,14 @@ class TrackedContours:
         # each trial's candidates with their scores, sorted: (score, index)
         best: tuple[list[tuple[float, int]], list[Region], float,
                     tuple[float, float] | None] | None = None
+        memo: dict = {}  # the trials share the box's smoothing and Otsu threshold
         for level_try, band_try in trials:
             if prev is not None and band_try is not None and best is not None \
                     and _clear(best[0]):
                 continue  # tracked, and clear as thresholded: nothing to split off
             found, used = _candidates(image, box, track.bright, self.frame, areas,
-                                      level_try, band_try, 0 if band_try is None else NECK)
+                                      level_try, band_try, 0 if band_try is None else NECK,
+                                      memo)
             ranked = sorted((self._score(ref, c, prev is not None, expect), j)
                             for j, c in enumerate(found))
             top = ranked[0][0] if ranked else np.inf
@@ -460,7 +469,8 @@ class TrackedContours:
             c = cands[j]
             est = affine_from_moments(track.target.moments, c.moments,
                                       target_whitened=track.target.whitened,
-                                      current_whitened=c.whitened)
+                                      current_whitened=c.whitened,
+                                      whitenings=(track.target.white, c.white))
             checked.append((score, c, est, shape_mismatch(
                 track.outline, track.target, c, est.matrix, est.translation)))
         return checked
