@@ -113,6 +113,20 @@ def test_measurements_do_not_depend_on_looking_at_the_frames(experiments):
     assert np.array_equal(omegas[0], omegas[1])
 
 
+def test_a_looked_at_frame_stays_as_it_was_when_more_frames_are_made(experiments):
+    # the frames share one canvas; what the log or a quiver keeps of a frame is its own
+    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
+    scene = make_scene(spec)
+    pose = spec.cam2world("start")
+    scene.measure(pose)
+    kept = scene.last_image
+    before = kept.copy()
+    for k in range(3):
+        scene.measure(pose @ transform(np.eye(3), [0.02 * k, 0.0, 0.0]))
+    assert np.array_equal(kept, before)
+    assert not np.array_equal(scene.last_image, before)
+
+
 def test_a_looked_at_frame_is_noisy_everywhere_the_camera_sees(experiments):
     spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
     scene = make_scene(spec)

@@ -147,10 +147,11 @@ class Scene:
 
     @property
     def last_image(self) -> np.ndarray | None:
-        """The camera's frame (not the canvas) of the last measurement: what the log shows."""
+        """The camera's frame (not the canvas) of the last measurement: what the log shows;
+        a copy, since the frames' canvas is the next frame's."""
         if self._last_image is not None:
             self.frames.complete()
-            return self.frame(self._last_image)
+            return self.frame(self._last_image).copy()
         return None
 
     def frame(self, canvas_image: np.ndarray) -> np.ndarray:
