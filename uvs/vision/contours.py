@@ -19,6 +19,7 @@ from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
 from uvs.vision.align import TargetRegion
 from uvs.vision.moments import (
+    AffineEstimate,
     Moments,
     affine_from_moments,
     complex_moments,
@@ -61,6 +62,14 @@ class Region:
         return np.abs(self.whitened)
 
 
+def affine_between(target: Region, current: Region) -> AffineEstimate:
+    """:func:`~uvs.vision.moments.affine_from_moments` from the ``target`` region to the
+    ``current`` one, with the whitenings and complex moments each region keeps."""
+    return affine_from_moments(target.moments, current.moments,
+                               target_whitened=target.whitened, current_whitened=current.whitened,
+                               whitenings=(target.white, current.white))
+
+
 def corners(box: tuple[int, int, int, int], offset: np.ndarray) -> np.ndarray:
     """(4, 2) corners of a region's box (x0, y0, x1, y1, exclusive ends) in the camera's frame:
     the extent the servo keeps in view."""
@@ -83,15 +92,13 @@ def label(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     labels as uint16 where they fit, counted by cv2's histogram; the components' boxes come
     from :func:`box_of` where they are needed."""
     h, w = mask.shape
-    if ((h + 1) // 2) * ((w + 1) // 2) < 65535:  # every label fits in uint16
-        n, labels = cv2.connectedComponents(mask, connectivity=8, ltype=cv2.CV_16U)
-        sizes = cv2.calcHist([labels], [0], None, [n], [0, n]).ravel()
-        return labels, sizes.astype(np.int32)
-    n, labels = cv2.connectedComponents(mask, connectivity=8)
-    if n < 65535:  # as uint16 after all: cv2 counts those ten times faster than numpy
-        labels = labels.astype(np.uint16)
-        return labels, cv2.calcHist([labels], [0], None, [n], [0, n]).ravel().astype(np.int32)
-    return labels, np.bincount(labels.ravel(), minlength=n).astype(np.int32)
+    fits = ((h + 1) // 2) * ((w + 1) // 2) < 65535  # every label a mask can have is uint16
+    n, labels = cv2.connectedComponents(mask, connectivity=8,
+                                        ltype=cv2.CV_16U if fits else cv2.CV_32S)
+    if n >= 65535:
+        return labels, np.bincount(labels.ravel(), minlength=n).astype(np.int32)
+    labels = labels.astype(np.uint16, copy=False)  # as uint16 after all: cv2 counts them
+    return labels, cv2.calcHist([labels], [0], None, [n], [0, n]).ravel().astype(np.int32)
 
 
 def box_of(labels: np.ndarray, i: int) -> tuple[int, int, int, int]:
@@ -221,8 +228,7 @@ class ContourFeatures:
             if self.bounded and c.touches_border:
                 return Measurement(np.zeros(0), ok=False,
                                    reason=f"landmark {i} is partly outside the image")
-            est = affine_from_moments(t.moments, c.moments, target_whitened=t.whitened,
-                                      current_whitened=c.whitened, whitenings=(t.white, c.white))
+            est = affine_between(t, c)
             if not est:
                 return Measurement(np.zeros(0), ok=False, reason=f"landmark {i}: {est.reason}")
             if not self.aligners:

@@ -29,8 +29,8 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
-from uvs.vision.contours import Region, box_of, corners, frame_size, label
-from uvs.vision.moments import AffineEstimate, affine_from_moments, image_moments
+from uvs.vision.contours import Region, affine_between, box_of, corners, frame_size, label
+from uvs.vision.moments import AffineEstimate, image_moments
 from uvs.vision.outline import iso_outline
 
 MIN_AREA = 20  # px
@@ -70,7 +70,12 @@ class Track:
 def median_u8(values: np.ndarray) -> float:
     """``np.median`` of mono8 values (the same number), from their histogram: ten times
     faster than sorting on a landmark's pixels."""
-    below = np.cumsum(np.bincount(values, minlength=256))
+    return _median_of(np.bincount(values, minlength=256))
+
+
+def _median_of(counts: np.ndarray) -> float:
+    """The median grey of mono8 values counted by grey (``counts[g]``: how many are g)."""
+    below = np.cumsum(counts.astype(np.int64))
     n = int(below[-1])
     upper = int(np.searchsorted(below, n // 2, side="right"))
     if n % 2:
@@ -96,13 +101,7 @@ def _below(image: np.ndarray, level: float) -> np.ndarray:
 def _median_in(values: np.ndarray, mask: np.ndarray) -> float:
     """:func:`median_u8` of the mono8 ``values`` where the 0/1 ``mask`` is set, from cv2's
     histogram of them."""
-    counts = cv2.calcHist([values], [0], mask, [256], [0, 256]).ravel()
-    below = np.cumsum(counts.astype(np.int64))
-    n = int(below[-1])
-    upper = int(np.searchsorted(below, n // 2, side="right"))
-    if n % 2:
-        return float(upper)
-    return (int(np.searchsorted(below, n // 2 - 1, side="right")) + upper) / 2.0
+    return _median_of(cv2.calcHist([values], [0], mask, [256], [0, 256]).ravel())
 
 
 def _signature_distance(a: Region, b: Region) -> float:
@@ -467,10 +466,7 @@ class TrackedContours:
             if score > bound:
                 break
             c = cands[j]
-            est = affine_from_moments(track.target.moments, c.moments,
-                                      target_whitened=track.target.whitened,
-                                      current_whitened=c.whitened,
-                                      whitenings=(track.target.white, c.white))
+            est = affine_between(track.target, c)
             checked.append((score, c, est, shape_mismatch(
                 track.outline, track.target, c, est.matrix, est.translation)))
         return checked
