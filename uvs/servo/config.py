@@ -35,6 +35,7 @@ class ServoConfig:
     divergence_factor: float = 20.0  # |omega| above this times the initial: diverged at once
     lost_grace: int = 0  # moves a landmark may stay unmeasurable before the run ends lost
     weighting: str = "none"  # noise | none: each row of omega weighted by its measured noise
+    damping: str = "frame"  # frame | measured: the noise that damps a step (uvs.servo.noise)
     noise_samples: int = 3  # measurements at rest at the start to estimate the noise floor
     settle_moves: int = 8  # averaging moves once |omega| is at the noise floor
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement

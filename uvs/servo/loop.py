@@ -396,13 +396,18 @@ class ServoLoop:
         scale = self.perturbation[list(self.axes)]
         return noise.solve(jac[self.rows], drift[self.rows], scale, self.noise_norm)
 
-    def solve(self, jac: np.ndarray, damping: float | None = None) -> np.ndarray:
-        """``-pinv(L) omega`` on the servoed rows, damped by ``damping`` (default: the
-        single-frame measured noise); on a redundant arm with ``joint_limits: avoid`` plus
-        the motion away from nearby joint limits in the estimate's null space."""
+    def solve(self, jac: np.ndarray, damping: float | None = None,
+              shrink: bool = False) -> np.ndarray:
+        """``-pinv(L) omega`` on the servoed rows, damped by ``damping`` (default: with
+        ``damping: frame`` the single-frame measured noise, with ``measured`` the noise of
+        :attr:`last`, its frames averaged) or with ``shrink`` shrunk by each direction's
+        signal-to-noise ratio (:func:`uvs.servo.noise.solve`); on a redundant arm with
+        ``joint_limits: avoid`` plus the motion away from nearby joint limits in the
+        estimate's null space."""
         scale = self.perturbation[list(self.axes)]
-        step = noise.solve(jac[self.rows], self.last.omega[self.rows], scale,
-                           self.noise_norm if damping is None else damping)
+        if damping is None:
+            damping = self.floor() if self.config.damping == "measured" else self.noise_norm
+        step = noise.solve(jac[self.rows], self.last.omega[self.rows], scale, damping, shrink)
         limits = self.joint_limits
         if self.config.joint_limits == "avoid" and limits is not None \
                 and self._joints is not None:

@@ -15,6 +15,7 @@ SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 1)): Robbins-Monro
 WEIGHING_SAMPLES = 30  # weighting by noise: frames at rest that measure each row's noise
 # (three give each row's std within a factor of two or three, and weights that are noise)
 OFF_FLOOR = 3.0  # settling: an averaged |omega| this many times its own noise is an error
+SINGULAR = 1e-12  # shrinking: singular values below this share of the largest are left out
 
 
 @dataclass(frozen=True)
@@ -67,19 +68,29 @@ def weighted(meas: Measurement, weights: np.ndarray | None) -> Measurement:
 
 
 def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,
-          noise_norm: float) -> np.ndarray:
+          noise_norm: float, shrink: bool = False) -> np.ndarray:
     """Least-squares move that nulls ``omega``: ``-pinv(jac) omega``.
 
     With measurement noise, damped (Tikhonov) in axis units normalised by ``scale`` (the
     perturbation sizes), with damping equal to the noise in |omega|: directions whose effect is
     lost in the noise are not chased, where a plain pseudo-inverse amplifies the noise into
-    large moves. Noise-free this is exactly ``-pinv(jac) omega``.
+    large moves. With ``shrink`` each singular direction's full correction is scaled by its
+    signal-to-noise ratio instead, ``c^2 / (c^2 + noise^2 / rows)`` for the component ``c`` of
+    omega along it (Wiener): a direction measured well above the noise is corrected in full
+    however little a move changes it, one within the noise hardly at all. Noise-free either is
+    exactly ``-pinv(jac) omega``.
     """
     if noise_norm <= 0:
         return -np.linalg.pinv(jac) @ omega
     u, sv, vt = np.linalg.svd(jac * scale, full_matrices=False)
-    gain = sv / (sv ** 2 + noise_norm ** 2)
-    return -scale * (vt.T @ (gain * (u.T @ omega)))
+    along = u.T @ omega
+    if shrink:
+        var = noise_norm ** 2 / len(omega)
+        kept = sv > SINGULAR * sv[0]
+        gain = np.where(kept, along ** 2 / (along ** 2 + var) / np.where(kept, sv, 1.0), 0.0)
+    else:
+        gain = sv / (sv ** 2 + noise_norm ** 2)
+    return -scale * (vt.T @ (gain * along))
 
 
 def precise_frames(noise_norm: float, tolerance: float, most: int) -> int:

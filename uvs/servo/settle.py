@@ -24,18 +24,23 @@ def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
     While the averaged |omega| stands more than OFF_FLOOR times out of its own noise the
     step corrects it in full (least squares damped by that noise); once it is within, the
     k-th of ``settle_moves`` averaging steps has gain min(1, 2 / (k + 1)) (Robbins-Monro), so
-    the camera ends at the average of the last corrections. Fixation is folded into each
-    step. The stall rule still applies."""
+    the camera ends at the average of the last corrections; with ``damping: measured`` those
+    steps shrink each direction by its signal-to-noise ratio instead of damping it, so that a
+    direction a move barely changes is still corrected. Fixation is folded into each step. The
+    stall rule still applies."""
     loop.settling = True
     assert loop.jacobian is not None
     frames = loop.precise_frames()
     # a fresh estimate first: the one that brought the camera here was built from noisy
     # single-frame steps
     jac = (yield from calibrate(loop, 1.0, frames=frames)).copy()
+    shrink = loop.config.damping == "measured"
     k = 0
     while k < loop.config.settle_moves:
-        step = loop.solve(jac, damping=loop.floor())  # damped by the noise of the mean
-        if np.linalg.norm(loop.last.omega[loop.rows]) <= OFF_FLOOR * loop.floor():
+        near = bool(np.linalg.norm(loop.last.omega[loop.rows]) <= OFF_FLOOR * loop.floor())
+        # damped (or shrunk) by the noise of the mean
+        step = loop.solve(jac, damping=loop.floor(), shrink=near and shrink)
+        if near:
             step = step * noise.settle_gain(k)
             k += 1
         cmd, _ = fixation.step_command(loop, loop.limit(step), jac)

@@ -251,6 +251,10 @@ class ServoSpec(Strict):
     # update (noise), or as measured (none); auto: noise with projective appearance (whose
     # px, py carry a gain, uvs.vision.projective), none with affine
     weighting: Literal["auto", "noise", "none"] = "auto"
+    # with measured noise, each step damped by one frame's noise (frame), or by the noise of
+    # the measurement it is computed from, a mean of frames counting as one, with settling's
+    # averaging steps shrinking each direction by its signal-to-noise ratio (measured)
+    damping: Literal["frame", "measured"] = "frame"
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
@@ -470,8 +474,8 @@ class Spec(Strict):
             fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
             min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
             divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
-            weighting=self.weighting, noise_samples=s.noise_samples, settle_moves=s.settle_moves,
-            frames=s.frames,
+            weighting=self.weighting, damping=s.damping, noise_samples=s.noise_samples,
+            settle_moves=s.settle_moves, frames=s.frames,
             joint_limits=s.joint_limits, target_motion=s.target_motion,
             timing=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
             exposure=s.timing.exposure, latency_compensation=s.latency_compensation,
