@@ -1,0 +1,136 @@
+"""How well can any controller end, given the frames it looks at? The Cramer-Rao bound of the
+camera pose at the target from point features, turned into the success rate of a bench.
+
+At the target pose the appearance omega (affine or projective, as the spec has it) is measured
+with pixel noise: its covariance ``S`` comes from ``--samples`` noisy frames, its Jacobian ``J``
+with respect to the camera's own motion (tx, ty, tz in scene units, rx, ry, rz in degrees)
+from central differences of the noise-free projection. One frame's Fisher information is
+``J^T S^-1 J``; N frames averaged give ``C / N`` with ``C`` its inverse. An unbiased
+estimator that ends at the target after looking at N frames there cannot do better.
+
+The success rate is the bench's (position error within 2% of the start-target distance and
+orientation error under 1 degree) over the bench's own seeded starts (``--starts`` of them),
+with the pose error drawn from ``N(0, C / N)``: the best any controller could score from N
+frames. Ground truth (the scene's geometry) is used throughout: this is evaluation, never
+control.
+
+    python benchmarks/precision_bound.py [--spec experiments/fig3a.yaml ...]
+        [--appearance affine] [--noise 0.5,1,2] [--frames 1,64,512] [--starts 200]
+        [--report docs/reports/N.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from uvs.bench.published import Table
+from uvs.bench.trials import random_starts
+from uvs.geometry import motion
+from uvs.spec.schema import load_spec, with_appearance
+from uvs.vision.projective import appearance_of
+from uvs.world.camera import project
+
+ROOT = Path(__file__).resolve().parents[1]
+STEPS = np.array([1e-5] * 3 + [1e-4] * 3)  # central-difference steps: units, degrees
+RATES = (0.90, 0.98, 0.99)
+
+
+def omega_at(landmarks, cam2world, target_points, intr, appearance, noise=None):
+    """omega of every landmark seen from ``cam2world`` (``noise``: one (N_i, 2) array each)."""
+    out = []
+    for k, (lm, target) in enumerate(zip(landmarks, target_points, strict=True)):
+        uv = project(lm.world_vertices(), cam2world, intr)
+        if noise is not None:
+            uv = uv + noise[k]
+        out.append(appearance_of(target, uv, intr.width, appearance))
+    return np.concatenate(out)
+
+
+def one_frame_covariance(spec, pixel_noise: float, samples: int, rng) -> np.ndarray:
+    """(6, 6) ``C``: the pose covariance of one frame's efficient estimate at the target."""
+    intr, target = spec.intrinsics(), spec.cam2world("target")
+    landmarks = spec.landmark_objects()
+    points = [project(lm.world_vertices(), target, intr) for lm in landmarks]
+    appearance = spec.appearance
+    jac = np.column_stack([
+        (omega_at(landmarks, target @ motion(*np.split(h * e, 2)), points, intr, appearance)
+         - omega_at(landmarks, target @ motion(*np.split(-h * e, 2)), points, intr,
+                    appearance)) / (2 * h)
+        for h, e in zip(STEPS, np.eye(6), strict=True)])
+    draws = np.array([omega_at(landmarks, target, points, intr, appearance,
+                               [rng.normal(0.0, pixel_noise, p.shape) for p in points])
+                      for _ in range(samples)])
+    fisher = jac.T @ np.linalg.solve(np.cov(draws.T), jac)
+    return np.linalg.inv(fisher)
+
+
+def success(errors: np.ndarray, distances: np.ndarray, frames: float) -> float:
+    """The share of (start, error draw) pairs within the bench's tolerances after ``frames``."""
+    position = np.linalg.norm(errors[:, :3], axis=1) / np.sqrt(frames)
+    angle = np.linalg.norm(errors[:, 3:], axis=1) / np.sqrt(frames)
+    within = (position[None, :] <= 0.02 * distances[:, None]) & (angle[None, :] < 1.0)
+    return float(within.mean())
+
+
+def frames_for(rate: float, errors: np.ndarray, distances: np.ndarray) -> float:
+    """The fewest frames (bisection on a continuous N) whose bound reaches ``rate``."""
+    lo, hi = 1.0, 1.0
+    while success(errors, distances, hi) < rate:
+        lo, hi = hi, hi * 2
+        if hi > 1e7:
+            return float("inf")
+    if success(errors, distances, lo) >= rate:
+        return lo
+    for _ in range(40):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (lo, mid) if success(errors, distances, mid) >= rate else (mid, hi)
+    return hi
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--spec", nargs="+", default=[str(ROOT / "experiments/fig3a.yaml"),
+                                                  str(ROOT / "experiments/fig3b.yaml")])
+    ap.add_argument("--appearance", choices=["affine", "projective"], default=None)
+    ap.add_argument("--noise", default="0.5,1,2")
+    ap.add_argument("--frames", default="1,64,512", help="frames whose bound success is shown")
+    ap.add_argument("--starts", type=int, default=200)
+    ap.add_argument("--samples", type=int, default=4000, help="noisy frames for omega's "
+                    "covariance at each noise level")
+    ap.add_argument("--draws", type=int, default=4000, help="pose-error draws per start")
+    ap.add_argument("--report", help="write the table to this Markdown report as well")
+    args = ap.parse_args()
+    frames = [int(f) for f in args.frames.split(",")]
+    table = Table(
+        "| spec | appearance | noise px | one frame: position std | one frame: orientation std "
+        "(deg) | " + " | ".join(f"bound success, {n} frames" for n in frames) + " | "
+        + " | ".join(f"frames for {100 * r:.0f}%" for r in RATES) + " |",
+        "| --- " * (5 + len(frames) + len(RATES)) + "|")
+    for path in args.spec:
+        spec, _ = load_spec(path)
+        spec = with_appearance(spec, args.appearance, path)
+        table.seeds.append(f"{spec.seed} ({spec.name})")
+        rng = np.random.default_rng(spec.seed)
+        target = spec.cam2world("target")[:3, 3]
+        distances = np.array([np.linalg.norm(p[:3, 3] - target)
+                              for p in random_starts(spec, args.starts, rng=spec.seed)])
+        for noise in (float(v) for v in args.noise.split(",")):
+            cov = one_frame_covariance(spec, noise, args.samples, rng)
+            errors = rng.multivariate_normal(np.zeros(6), cov, args.draws)
+            table.add(
+                f"| {spec.name} | {spec.appearance} | {noise:g} | "
+                f"{np.sqrt(np.trace(cov[:3, :3])):.3g} | {np.sqrt(np.trace(cov[3:, 3:])):.3g} | "
+                + " | ".join(f"{100 * success(errors, distances, n):.0f}%" for n in frames)
+                + " | " + " | ".join(f"{frames_for(r, errors, distances):.0f}" for r in RATES)
+                + " |")
+    table.add(f"\nStart-target distances: the bench's {args.starts} seeded starts of each spec; "
+              f"omega's covariance from {args.samples} noisy frames at the target; "
+              f"{args.draws} pose-error draws per start.")
+    table.report(args.report)
+
+
+if __name__ == "__main__":
+    main()
