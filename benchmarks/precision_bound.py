@@ -15,7 +15,7 @@ frames. Ground truth (the scene's geometry) is used throughout: this is evaluati
 control.
 
     python benchmarks/precision_bound.py [--spec experiments/fig3a.yaml ...]
-        [--appearance affine] [--noise 0.5,1,2] [--frames 1,64,512] [--starts 200]
+        [--appearance affine,projective] [--noise 0.5,1,2] [--frames 1,64,512] [--starts 200]
         [--report docs/reports/N.md]
 """
 
@@ -92,9 +92,10 @@ def frames_for(rate: float, errors: np.ndarray, distances: np.ndarray) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--spec", nargs="+", default=[str(ROOT / "experiments/fig3a.yaml"),
-                                                  str(ROOT / "experiments/fig3b.yaml")])
-    ap.add_argument("--appearance", choices=["affine", "projective"], default=None)
+    # fig3b is fig3a's landmark, target and starts with fixation: the frames tell the same
+    ap.add_argument("--spec", nargs="+", default=[str(ROOT / "experiments/fig3a.yaml")])
+    ap.add_argument("--appearance", default="affine,projective",
+                    help="appearances, comma-separated (affine, projective)")
     ap.add_argument("--noise", default="0.5,1,2")
     ap.add_argument("--frames", default="1,64,512", help="frames whose bound success is shown")
     ap.add_argument("--starts", type=int, default=200)
@@ -109,10 +110,10 @@ def main() -> None:
         "(deg) | " + " | ".join(f"bound success, {n} frames" for n in frames) + " | "
         + " | ".join(f"frames for {100 * r:.0f}%" for r in RATES) + " |",
         "| --- " * (5 + len(frames) + len(RATES)) + "|")
-    for path in args.spec:
+    for path, appearance in ((p, a) for p in args.spec for a in args.appearance.split(",")):
         spec, _ = load_spec(path)
-        spec = with_appearance(spec, args.appearance, path)
-        table.seeds.append(f"{spec.seed} ({spec.name})")
+        spec = with_appearance(spec, appearance, path)
+        table.seeds.append(f"{spec.seed} ({spec.name}, {appearance})")
         rng = np.random.default_rng(spec.seed)
         target = spec.cam2world("target")[:3, 3]
         distances = np.array([np.linalg.norm(p[:3, 3] - target)
