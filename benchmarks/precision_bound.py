@@ -49,8 +49,12 @@ def omega_at(landmarks, cam2world, target_points, intr, appearance, noise=None):
     return np.concatenate(out)
 
 
-def one_frame_covariance(spec, pixel_noise: float, samples: int, rng) -> np.ndarray:
-    """(6, 6) ``C``: the pose covariance of one frame's efficient estimate at the target."""
+def one_frame_covariance(spec, pixel_noise: float, samples: int,
+                         rng) -> tuple[np.ndarray, np.ndarray, float]:
+    """(6, 6) ``C``, the pose covariance of one frame's efficient estimate at the target; the
+    singular values of the Jacobian in axis units of the spec's perturbation sizes (omega's
+    change in a perturbation-sized move, as the servo scales it); one frame's noise in
+    |omega| (the norm of its rows' standard deviations, as the servo measures it)."""
     intr, target = spec.intrinsics(), spec.cam2world("target")
     landmarks = spec.landmark_objects()
     points = [project(lm.world_vertices(), target, intr) for lm in landmarks]
@@ -63,8 +67,12 @@ def one_frame_covariance(spec, pixel_noise: float, samples: int, rng) -> np.ndar
     draws = np.array([omega_at(landmarks, target, points, intr, appearance,
                                [rng.normal(0.0, pixel_noise, p.shape) for p in points])
                       for _ in range(samples)])
-    fisher = jac.T @ np.linalg.solve(np.cov(draws.T), jac)
-    return np.linalg.inv(fisher)
+    cov = np.cov(draws.T)
+    fisher = jac.T @ np.linalg.solve(cov, jac)
+    p = spec.servo.perturbation
+    scaled = jac * np.r_[[p.translation] * 3, [p.rotation] * 3]
+    return (np.linalg.inv(fisher), np.linalg.svd(scaled, compute_uv=False),
+            float(np.sqrt(np.trace(cov))))
 
 
 def success(errors: np.ndarray, distances: np.ndarray, frames: float) -> float:
@@ -107,9 +115,10 @@ def main() -> None:
     frames = [int(f) for f in args.frames.split(",")]
     table = Table(
         "| spec | appearance | noise px | one frame: position std | one frame: orientation std "
-        "(deg) | " + " | ".join(f"bound success, {n} frames" for n in frames) + " | "
+        "(deg) | one frame: noise in abs(omega) | Jacobian's singular values a perturbation | "
+        + " | ".join(f"bound success, {n} frames" for n in frames) + " | "
         + " | ".join(f"frames for {100 * r:.0f}%" for r in RATES) + " |",
-        "| --- " * (5 + len(frames) + len(RATES)) + "|")
+        "| --- " * (7 + len(frames) + len(RATES)) + "|")
     for path, appearance in ((p, a) for p in args.spec for a in args.appearance.split(",")):
         spec, _ = load_spec(path)
         spec = with_appearance(spec, appearance, path)
@@ -119,11 +128,12 @@ def main() -> None:
         distances = np.array([np.linalg.norm(p[:3, 3] - target)
                               for p in random_starts(spec, args.starts, rng=spec.seed)])
         for noise in (float(v) for v in args.noise.split(",")):
-            cov = one_frame_covariance(spec, noise, args.samples, rng)
+            cov, sv, noise_norm = one_frame_covariance(spec, noise, args.samples, rng)
             errors = rng.multivariate_normal(np.zeros(6), cov, args.draws)
             table.add(
                 f"| {spec.name} | {spec.appearance} | {noise:g} | "
                 f"{np.sqrt(np.trace(cov[:3, :3])):.3g} | {np.sqrt(np.trace(cov[3:, 3:])):.3g} | "
+                f"{noise_norm:.3g} | {sv.min():.2g}-{sv.max():.2g} | "
                 + " | ".join(f"{100 * success(errors, distances, n):.0f}%" for n in frames)
                 + " | " + " | ".join(f"{frames_for(r, errors, distances):.0f}" for r in RATES)
                 + " |")
