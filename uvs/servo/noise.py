@@ -87,7 +87,8 @@ def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,
     if shrink:
         var = noise_norm ** 2 / len(omega)
         kept = sv > SINGULAR * sv[0]
-        gain = np.where(kept, along ** 2 / (along ** 2 + var) / np.where(kept, sv, 1.0), 0.0)
+        gain = np.zeros_like(sv)
+        gain[kept] = along[kept] ** 2 / (along[kept] ** 2 + var) / sv[kept]
     else:
         gain = sv / (sv ** 2 + noise_norm ** 2)
     return -scale * (vt.T @ (gain * along))
