@@ -29,44 +29,28 @@ import numpy as np
 from uvs.bench.published import Table
 from uvs.bench.trials import random_starts
 from uvs.geometry import motion
+from uvs.runs.run import make_scene
 from uvs.spec.schema import load_spec, with_appearance
-from uvs.vision.projective import appearance_of
-from uvs.world.camera import project
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS = np.array([1e-5] * 3 + [1e-4] * 3)  # central-difference steps: units, degrees
 RATES = (0.90, 0.98, 0.99)
 
 
-def omega_at(landmarks, cam2world, target_points, intr, appearance, noise=None):
-    """omega of every landmark seen from ``cam2world`` (``noise``: one (N_i, 2) array each)."""
-    out = []
-    for k, (lm, target) in enumerate(zip(landmarks, target_points, strict=True)):
-        uv = project(lm.world_vertices(), cam2world, intr)
-        if noise is not None:
-            uv = uv + noise[k]
-        out.append(appearance_of(target, uv, intr.width, appearance))
-    return np.concatenate(out)
-
-
-def one_frame_covariance(spec, pixel_noise: float, samples: int,
-                         rng) -> tuple[np.ndarray, np.ndarray, float]:
+def one_frame_covariance(spec, pixel_noise: float,
+                         samples: int) -> tuple[np.ndarray, np.ndarray, float]:
     """(6, 6) ``C``, the pose covariance of one frame's efficient estimate at the target; the
     singular values of the Jacobian in axis units of the spec's perturbation sizes (omega's
     change in a perturbation-sized move, as the servo scales it); one frame's noise in
-    |omega| (the norm of its rows' standard deviations, as the servo measures it)."""
-    intr, target = spec.intrinsics(), spec.cam2world("target")
-    landmarks = spec.landmark_objects()
-    points = [project(lm.world_vertices(), target, intr) for lm in landmarks]
-    appearance = spec.appearance
+    |omega| (the norm of its rows' standard deviations, as the servo measures it). omega is
+    the scene's own measurement (uvs.world.sim.Scene.measure), noise-free for the Jacobian."""
+    target = spec.cam2world("target")
+    clean, noisy = make_scene(spec, pixel_noise=0.0), make_scene(spec, pixel_noise=pixel_noise)
     jac = np.column_stack([
-        (omega_at(landmarks, target @ motion(*np.split(h * e, 2)), points, intr, appearance)
-         - omega_at(landmarks, target @ motion(*np.split(-h * e, 2)), points, intr,
-                    appearance)) / (2 * h)
+        (clean.measure(target @ motion(*np.split(h * e, 2))).omega
+         - clean.measure(target @ motion(*np.split(-h * e, 2))).omega) / (2 * h)
         for h, e in zip(STEPS, np.eye(6), strict=True)])
-    draws = np.array([omega_at(landmarks, target, points, intr, appearance,
-                               [rng.normal(0.0, pixel_noise, p.shape) for p in points])
-                      for _ in range(samples)])
+    draws = np.array([noisy.measure(target).omega for _ in range(samples)])
     cov = np.cov(draws.T)
     fisher = jac.T @ np.linalg.solve(cov, jac)
     p = spec.servo.perturbation
@@ -128,7 +112,7 @@ def main() -> None:
         distances = np.array([np.linalg.norm(p[:3, 3] - target)
                               for p in random_starts(spec, args.starts, rng=spec.seed)])
         for noise in (float(v) for v in args.noise.split(",")):
-            cov, sv, noise_norm = one_frame_covariance(spec, noise, args.samples, rng)
+            cov, sv, noise_norm = one_frame_covariance(spec, noise, args.samples)
             errors = rng.multivariate_normal(np.zeros(6), cov, args.draws)
             table.add(
                 f"| {spec.name} | {spec.appearance} | {noise:g} | "
