@@ -22,6 +22,12 @@ def _realistic(experiments, **camera):
     return spec
 
 
+def _sharp(experiments, at: str):
+    """fig3a-realistic with grey noise 8 and no blur: its scene and the pose named ``at``."""
+    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
+    return make_scene(spec), spec.cam2world(at)
+
+
 def test_a_camera_at_rest_makes_its_clean_image_once(experiments):
     spec = _realistic(experiments)
     scene = make_scene(spec)
@@ -36,9 +42,7 @@ def test_a_camera_at_rest_makes_its_clean_image_once(experiments):
 
 
 def test_noise_is_drawn_where_the_features_read_and_the_rest_when_looked_at(experiments):
-    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
-    scene = make_scene(spec)
-    pose = spec.cam2world("start")
+    scene, pose = _sharp(experiments, "start")
     assert scene.measure(pose)
     window = scene.contours.window()
     assert window is not None
@@ -78,9 +82,7 @@ def test_a_window_reaching_past_the_composed_region_reads_the_plain_fill(experim
     # the tracker's window may reach past the region composed for a pose (the landmark moved):
     # there the frame is the backdrop's plain grey, as a whole frame has it, whatever the
     # reused canvas held before
-    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
-    scene = make_scene(spec)
-    pose = spec.cam2world("start")
+    scene, pose = _sharp(experiments, "start")
     clean = scene.frames.clean(pose)
     rx0, ry0, rx1, ry1 = clean.region
     h, w = scene.frames.shape
@@ -115,9 +117,7 @@ def test_measurements_do_not_depend_on_looking_at_the_frames(experiments):
 
 def test_a_looked_at_frame_stays_as_it_was_when_more_frames_are_made(experiments):
     # the frames share one canvas; what the log or a quiver keeps of a frame is its own
-    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
-    scene = make_scene(spec)
-    pose = spec.cam2world("start")
+    scene, pose = _sharp(experiments, "start")
     scene.measure(pose)
     kept = scene.last_image
     before = kept.copy()
@@ -128,9 +128,7 @@ def test_a_looked_at_frame_stays_as_it_was_when_more_frames_are_made(experiments
 
 
 def test_a_looked_at_frame_is_noisy_everywhere_the_camera_sees(experiments):
-    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
-    scene = make_scene(spec)
-    pose = spec.cam2world("start")
+    scene, pose = _sharp(experiments, "start")
     scene.measure(pose)
     scene.measure(pose)  # tracked: noise only in the window until looked at
     image = scene.last_image.astype(float)
@@ -140,9 +138,7 @@ def test_a_looked_at_frame_is_noisy_everywhere_the_camera_sees(experiments):
 
 
 def test_the_target_views_mean_has_the_noise_of_a_mean(experiments):
-    spec = _realistic(experiments, grey_noise=8.0, blur=0.0)
-    scene = make_scene(spec)
-    pose = spec.cam2world("target")
+    scene, pose = _sharp(experiments, "target")
     clean = scene.frames.clean(pose)
     x0, y0, x1, y1 = clean.region
     one = scene.frames.mean(pose, 1)[y0:y1, x0:x1].astype(float)
