@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint bench figures docs reports clean node-mcap
+.PHONY: install run test lint bench figures docs reports reports-all clean node-mcap
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -46,11 +46,17 @@ bench: $(STAMP)
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
-# docs/figures/*.png from the shipped specs (seeded; each under 200 kB)
-# Every table of docs/reports measured within five minutes measured again with the command it
-# names; a difference fails. The long ones: python tools/reports.py --check NAME.
+# The tables of docs/reports measured again with the commands they name; a difference fails.
+# reports (in .ci/run): those whose specs or script changed since they were written, then a
+# rotating sample, within 420 s of recorded measuring time. reports-all: every one (hours of
+# CPU), to run whenever a change moves measured behaviour.
 reports: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check --within 300
+	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check --budget 420
+
+reports-all: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check
+
+# docs/figures/*.png from the shipped specs (seeded; each under 200 kB)
 
 figures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python tools/figures.py
