@@ -68,6 +68,22 @@ def result_metadata(result: RunResult) -> dict[str, str]:
             **({} if o.seconds is None else {"robot_seconds": f"{o.seconds:.6g}"})}
 
 
+def drive(moves: Iterator[Move], log: RunLog, interrupts: Interrupts | None,
+          on_move: Callable[[Move], None] | None) -> None:
+    """Write every move of ``moves`` to ``log``, stopping early when a signal was held."""
+    computing = interrupts.computing if interrupts is not None else nullcontext
+    while True:
+        with computing():
+            move = next(moves, None)
+        if move is None:
+            break
+        log.write(move)
+        if on_move is not None:
+            on_move(move)
+        if interrupts is not None and interrupts.requested:
+            break
+
+
 def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
                on_move: Callable[[Move], None] | None = None,
                interrupts: Interrupts | None = None, live=None,
@@ -103,18 +119,7 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
         log.write_scene([lm.world_vertices() for lm in scene.landmarks], target_image,
                         scene.target_points if scene.contours is None else None,
                         None if scene.contours is None else scene.contours.target_outlines)
-        moves = run.moves()
-        computing = interrupts.computing if interrupts is not None else nullcontext
-        while True:
-            with computing():
-                move = next(moves, None)
-            if move is None:
-                break
-            log.write(move)
-            if on_move is not None:
-                on_move(move)
-            if interrupts is not None and interrupts.requested:
-                break
+        drive(run.moves(), log, interrupts, on_move)
         result = run.result if run.result is not None else run.interrupt()
     except KeyboardInterrupt:
         result = run.interrupt()

@@ -461,28 +461,9 @@ class Spec(Strict):
                           tuple(self.camera.distortion))
 
     def servo_config(self) -> ServoConfig:
-        s = self.servo
-        return ServoConfig(
-            method=s.method,
-            perturbation_translation=s.perturbation.translation,
-            perturbation_rotation=s.perturbation.rotation,
-            step_translation=s.step_limit.translation, step_rotation=s.step_limit.rotation,
-            adaptive=s.step_limit.adaptive, grow=s.step_limit.grow, shrink=s.step_limit.shrink,
-            change_high=s.step_limit.change_high, change_low=s.step_limit.change_low,
-            limit_range=s.step_limit.range, tolerance=s.tolerance, max_moves=s.max_moves,
-            initial_motion=s.initial_motion, fixation=s.fixation, fixation_mode=s.fixation_mode,
-            fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
-            min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
-            divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
-            weighting=self.weighting, damping=s.damping, noise_samples=s.noise_samples,
-            settle_moves=s.settle_moves, frames=s.frames,
-            joint_limits=s.joint_limits, target_motion=s.target_motion,
-            timing=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
-            exposure=s.timing.exposure, latency_compensation=s.latency_compensation,
-            max_velocity=_tuple(self.robot.dynamics.max_velocity),
-            max_acceleration=_tuple(self.robot.dynamics.max_acceleration),
-            visibility=self.keeps_in_view,
-            visibility_margin=s.visibility.margin)
+        return servo_config_of(self.servo, self.weighting, self.keeps_in_view,
+                               self.robot.dynamics.max_velocity,
+                               self.robot.dynamics.max_acceleration)
 
     @property
     def weighting(self) -> str:
@@ -509,6 +490,34 @@ class Spec(Strict):
                                f"cannot fix the rotation ({fit.reason.split(': ')[0]}); use an "
                                f"asymmetric polygon or a preset (l_shape, pie270, irregular)")
         return out
+
+
+def servo_config_of(s: ServoSpec, weighting: str, visibility: bool,
+                max_velocity: list[float] | None = None,
+                max_acceleration: list[float] | None = None) -> ServoConfig:
+    """The controller's settings from a spec's ``servo`` section (``weighting`` resolved, the
+    view-keeping step on or off, the robot's velocity and acceleration limits)."""
+    return ServoConfig(
+        method=s.method,
+        perturbation_translation=s.perturbation.translation,
+        perturbation_rotation=s.perturbation.rotation,
+        step_translation=s.step_limit.translation, step_rotation=s.step_limit.rotation,
+        adaptive=s.step_limit.adaptive, grow=s.step_limit.grow, shrink=s.step_limit.shrink,
+        change_high=s.step_limit.change_high, change_low=s.step_limit.change_low,
+        limit_range=s.step_limit.range, tolerance=s.tolerance, max_moves=s.max_moves,
+        initial_motion=s.initial_motion, fixation=s.fixation, fixation_mode=s.fixation_mode,
+        fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
+        min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
+        divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
+        weighting=weighting, damping=s.damping, noise_samples=s.noise_samples,
+        settle_moves=s.settle_moves, frames=s.frames,
+        joint_limits=s.joint_limits, target_motion=s.target_motion,
+        timing=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
+        exposure=s.timing.exposure, latency_compensation=s.latency_compensation,
+        max_velocity=_tuple(max_velocity),
+        max_acceleration=_tuple(max_acceleration),
+        visibility=visibility,
+        visibility_margin=s.visibility.margin)
 
 
 def _key_path(loc: tuple[Any, ...]) -> str:
