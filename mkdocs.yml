@@ -17,7 +17,7 @@ markdown_extensions:
   - admonition
   - pymdownx.superfences
   - pymdownx.snippets:
-      base_path: [docs]
+      base_path: [docs, .]
       check_paths: true
 nav:
   - Home: index.md
@@ -30,6 +30,7 @@ nav:
   - Realistic scenes: scenes.md
   - Noise: noise.md
   - Arms: arms.md
+  - Your own camera and robot: rigs.md
   - Servoing in time: time.md
   - Movement fields: quiver.md
   - Benchmarks: benchmarks.md

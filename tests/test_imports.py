@@ -10,7 +10,8 @@ ROOT = Path(uvs.__file__).parent
 
 # From the bottom up. The vocabulary is the modules at the top of uvs/ (errors, geometry,
 # records, layout): every stage may use them, they use no stage.
-LAYERS = ["vocabulary", "vision", "world", "robots", "servo", "baselines", "spec", "log",
+LAYERS = ["vocabulary", "vision", "world", "robots", "servo", "baselines", "rigs", "spec",
+          "log",
           "runs", "bench", "plots", "cli"]
 VOCABULARY = {"uvs", "uvs.errors", "uvs.geometry", "uvs.records", "uvs.layout"}
 

@@ -9,24 +9,27 @@ from pathlib import Path
 import click
 
 from uvs import __version__
+from uvs.cli.bad_input import BadInput
 from uvs.errors import SpecError, UvsError
 
 DEFAULT_SPEC = "experiments/default.yaml"
 
 
-class BadInput(click.ClickException):
-    """A user's mistake: one message, exit status 2, no traceback."""
-
-    exit_code = 2
 
 
-def _load(path: str):
-    from uvs.spec.schema import load_spec
+def _load(path: str, rigs: bool = False):
+    """A spec and its text; a rig spec only where the command takes one (``rigs``)."""
+    from uvs.spec.rig import RigSpec, load_any
 
     try:
-        return load_spec(path)
+        loaded, text = load_any(path)
     except SpecError as exc:
         raise BadInput(str(exc)) from None
+    if isinstance(loaded, RigSpec) and not rigs:
+        command = click.get_current_context().info_name
+        raise BadInput(f"{path}: rig: a rig spec (rig.driver) runs with uvs run and uvs "
+                       f"validate; uvs {command} needs a simulated spec")
+    return loaded, text
 
 
 class _Commands(click.Group):
@@ -177,9 +180,13 @@ def _replay_field(field, log: str, out_dir: str | None, fmt: str) -> None:
               help="--live: seconds to wait after each move, so that it can be watched; "
                    "realtime: at the simulated time's pace (continuous timing: the frame "
                    "rate; look-then-move: 0.1 s a move).")
+@click.option("--dry-run", is_flag=True,
+              help="A rig spec: measure and print each command, never move the rig.")
 def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, port: int,
-        pace: float | str) -> None:
-    """Run the experiment SPEC (default: experiments/default.yaml) and print a summary."""
+        pace: float | str, dry_run: bool) -> None:
+    """Run the experiment SPEC (default: experiments/default.yaml) and print a summary.
+
+    A rig spec (one with rig.driver) servos your own camera and robot (docs/rigs.md)."""
     from uvs.cli.outputs import check_file
     from uvs.runs.run import run_spec
     from uvs.runs.session import Interrupts, default_log_path, logged_run
@@ -190,7 +197,16 @@ def run(spec: str, log_path: str | None, no_log: bool, live: bool, host: str, po
         raise BadInput("--live and --no-log: live viewing serves what the log records")
     if pace and not live:
         raise BadInput("--pace: only with --live")
-    loaded, text = _load(spec)
+    from uvs.spec.rig import RigSpec
+
+    loaded, text = _load(spec, rigs=True)
+    if isinstance(loaded, RigSpec):
+        from uvs.cli.rig import run_rig
+
+        return run_rig(loaded, text, spec, log_path, no_log, live, host, port, dry_run)
+    if dry_run:
+        raise BadInput("--dry-run: only with a rig spec (rig.driver); a simulated run moves "
+                       "nothing real")
     path = None
     if not no_log:
         path = check_file("--log" if log_path else "log.dir", log_path or
@@ -352,9 +368,30 @@ def _replay_one(log: str, out_dir: str | None, fmt: str, verify: bool,
 
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
+def capture(spec: str) -> None:
+    """Write a rig spec's target image and label image from its rig's target_view()."""
+    from uvs.cli.rig import capture_target
+    from uvs.spec.rig import load_rig_spec
+
+    try:
+        loaded, _text = load_rig_spec(spec, target=False)
+    except SpecError as exc:
+        raise BadInput(str(exc)) from None
+    for path in capture_target(loaded):
+        click.echo(f"wrote {path}")
+
+
+@main.command()
+@click.argument("spec", type=click.Path(dir_okay=False))
 def validate(spec: str) -> None:
     """Check SPEC and report the first problem (exit 2) or 'ok'."""
-    loaded, _text = _load(spec)
+    from uvs.spec.rig import RigSpec
+
+    loaded, _text = _load(spec, rigs=True)
+    if isinstance(loaded, RigSpec):
+        click.echo(f"{spec}: ok ({loaded.name}, rig {loaded.rig.driver}, "
+                   f"{loaded.servo.method}; the rig itself is checked by uvs run)")
+        return
     for warning in loaded.warnings():
         click.echo(f"warning: {spec}: {warning}", err=True)
     click.echo(f"{spec}: ok ({loaded.name}, {len(loaded.landmarks)} landmark(s), "

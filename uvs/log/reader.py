@@ -81,6 +81,8 @@ class LogData:
     target_links: np.ndarray | None = None
     # the target view's region outlines, as /camera/annotations draws them (contour logs)
     target_outlines: list[np.ndarray] = field(default_factory=list)
+    # a rig run's label image of the target view (0 nothing, k landmark k)
+    target_labels: np.ndarray | None = None
 
 
 class NotUvsLog(UvsError):
@@ -109,6 +111,15 @@ def _text(found: Scan) -> str:
     return "" if att is None else att.data.decode("utf-8", "replace")
 
 
+def _labels(found: Scan) -> np.ndarray | None:
+    att = found.attachments.get("target_labels.png")
+    if att is None:
+        return None
+    import cv2
+
+    return cv2.imdecode(np.frombuffer(att.data, np.uint8), cv2.IMREAD_UNCHANGED)
+
+
 def _state_note(found: Scan, undecodable: int) -> tuple[str, list[str]]:
     problems = list(found.problems)
     if undecodable:
@@ -134,6 +145,7 @@ def read_log(path: str | Path, keep_images: bool = True,
         if not out.run and not out.spec_text:  # written before the first chunk
             out.run = found.metadata.get("uvs.run", {})
             out.spec_text = _text(found)
+            out.target_labels = _labels(found)
         try:
             builder.add(channel, message)
         except (ValueError, KeyError, TypeError, IndexError, AttributeError, DecodeError):
@@ -146,6 +158,7 @@ def read_log(path: str | Path, keep_images: bool = True,
     out.run = found.metadata.get("uvs.run", {})
     out.result = found.metadata.get("uvs.result", {})
     out.spec_text = _text(found)
+    out.target_labels = _labels(found)
     out.state, out.problems = _state_note(found, builder.undecodable)
     out.truncated = out.state == "truncated"
     return out

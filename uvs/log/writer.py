@@ -170,6 +170,11 @@ class RunLog:
             self._json("/camera/target_points", 0, 0, {
                 "timestamp": stamp(0), "points": [p.tolist() for p in target_points]})
 
+    def attach(self, name: str, media_type: str, data: bytes) -> None:
+        """A file beside the spec (a rig run's label image, ``target_labels.png``)."""
+        self._end_flush()
+        self._writer.add_attachment(0, 0, name, media_type, data)
+
     def _target_links(self, target_joints: np.ndarray | None) -> list:
         """The target configuration's stick figure, computed once per target (it is the same
         on every move of a run)."""

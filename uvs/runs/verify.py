@@ -7,6 +7,7 @@ import numpy as np
 
 from uvs.log import LogData
 from uvs.records import Move
+from uvs.rigs.target import masks_of
 from uvs.runs.run import look_of
 from uvs.spec.schema import parse_spec
 from uvs.vision.contours import ContourFeatures
@@ -34,6 +35,9 @@ class Verifier:
         if not data.spec_text:
             self.problem = "the log holds no spec"
             return
+        if data.run.get("rig"):
+            self._rig(data)
+            return
         spec = parse_spec(data.spec_text, "spec.yaml")
         self.width = spec.camera.resolution[0]
         self.appearance = spec.appearance
@@ -58,6 +62,19 @@ class Verifier:
             self.tracked = marks is not None
         elif not data.target_points:
             self.problem = "the log holds no target points to recompute from"
+
+    def _rig(self, data: LogData) -> None:
+        """A rig run: tracked from the logged target image and label image, as in the run."""
+        self.pad, self.appearance, self.contours = 0, "affine", True
+        if data.target_image is None or data.target_labels is None:
+            self.problem = "the rig log holds no target image or label image"
+            return
+        h, w = data.target_image.shape
+        self.width = w
+        masks = masks_of(data.target_labels, "target_labels.png")
+        self.features = contour_extractor(data.target_image, len(masks), w, (0, 0, w, h),
+                                          masks)
+        self.tracked = True
 
     def _canvas(self, image: np.ndarray) -> np.ndarray:
         return np.pad(image, self.pad) if self.pad else image

@@ -1,0 +1,119 @@
+"""``uvs run`` of a rig spec: the rig made, guarded and servoed; every ending stops it."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from uvs.errors import UvsError
+from uvs.spec.rig import RigSpec
+
+
+def run_rig(spec: RigSpec, text: str, spec_path: str, log_path: str | None, no_log: bool,
+            live: bool, host: str, port: int, dry_run: bool) -> None:
+    from uvs.cli.bad_input import BadInput
+    from uvs.cli.outputs import check_file
+    from uvs.rigs.contract import RigFault
+    from uvs.runs.rig_run import RigRun, rig_summary
+    from uvs.runs.rig_session import logged_rig_run
+    from uvs.runs.session import Interrupts, default_log_path
+
+    path = None
+    if not no_log:
+        path = check_file("--log" if log_path else "log.dir", log_path or
+                          default_log_path(spec), inputs=[spec_path])  # type: ignore[arg-type]
+
+    def show(command: np.ndarray, note: str) -> None:
+        if dry_run:
+            click.echo("dry run: would move " + " ".join(f"{v:+.4g}" for v in command)
+                       + (f" ({note})" if note else ""))
+
+    interrupts = Interrupts().install()
+    try:
+        run = RigRun(spec, dry_run=dry_run, on_command=show)
+    except RigFault as fault:  # the rig failed while being set up: nothing was logged
+        raise BadInput(str(fault)) from None
+    except UvsError as exc:
+        raise BadInput(str(exc)) from None
+    server = None
+    fault: RigFault | None = None
+    try:
+        if live:
+            from uvs.log.live import LiveServer
+
+            server = LiveServer(host, port)
+            click.echo(f"live: {server.url} (Foxglove: open connection, Foxglove WebSocket)")
+        if path is None:
+            try:
+                for _ in run.moves():
+                    if interrupts.requested:
+                        break
+                result = run.result if run.result is not None else run.interrupt()
+            except KeyboardInterrupt:
+                result = run.interrupt()
+            except RigFault as exc:
+                fault, result = exc, run.interrupt("rig_error", str(exc))
+        else:
+            try:
+                result = logged_rig_run(run, text, Path(path), " ".join(sys.argv),
+                                        interrupts=interrupts, live=server)
+            except RigFault as exc:
+                fault, result = exc, run.result  # type: ignore[assignment]
+    finally:
+        run.guard.stop()
+        note = run.guard.close()
+        if server is not None:
+            server.close()
+    click.echo(f"{spec.name}: {spec.servo.method} through rig {spec.rig.driver}"
+               + (" (dry run: nothing moved)" if dry_run else ""))
+    if result is not None:
+        click.echo(rig_summary(run, result))
+    if note or getattr(run, "stop_note", ""):
+        click.echo(f"warning: {note or run.stop_note}", err=True)
+    if path is not None:
+        click.echo(f"log: {path}")
+    if fault is not None:
+        click.echo(f"error: {fault} (the rig was stopped; the log is finished)", err=True)
+        sys.exit(1)
+    if result is not None and result.outcome.status == "interrupted":
+        sys.exit(130)
+
+
+def capture_target(spec: RigSpec) -> list[Path]:
+    """The rig's ``target_view()`` (image, labels) written where the spec's target names."""
+    import cv2
+
+    from uvs.rigs.contract import RigError, grey_of
+    from uvs.rigs.driver import build_rig
+    from uvs.rigs.target import masks_of
+
+    rig = build_rig(spec.rig.driver, spec.rig.options, Path("."))
+    if not hasattr(rig, "target_view"):
+        raise RigError("rig.target_view: the rig has none; take the target image with its "
+                       "camera and draw the label image by hand (docs/rigs.md)")
+    if not isinstance(spec.target.landmarks, str):
+        raise RigError("target.landmarks: polygons; uvs capture writes a label image path")
+    try:
+        image, labels = rig.target_view()
+    except Exception as exc:
+        raise RigError(f"rig.target_view() raised {type(exc).__name__}: {exc}") from None
+    grey = grey_of(image, "rig.target_view")
+    labels = np.asarray(labels)
+    if labels.shape != grey.shape:
+        raise RigError(f"rig.target_view: labels {labels.shape}, image {grey.shape}")
+    masks_of(labels, "rig.target_view")
+    out = []
+    for name, data in ((spec.target.image, image),
+                       (spec.target.landmarks, labels.astype(np.uint8 if labels.max() < 256
+                                                             else np.uint16))):
+        path = Path(name)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not cv2.imwrite(str(path), data):
+            raise RigError(f"{path}: could not be written")
+        out.append(path)
+    if hasattr(rig, "close"):
+        rig.close()
+    return out
