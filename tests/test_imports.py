@@ -10,9 +10,9 @@ ROOT = Path(uvs.__file__).parent
 
 # From the bottom up. The vocabulary is the modules at the top of uvs/ (errors, geometry,
 # records, layout): every stage may use them, they use no stage.
+# api is the public face (uvs.api, reached lazily from the package as uvs.run, ...).
 LAYERS = ["vocabulary", "vision", "world", "robots", "servo", "baselines", "rigs", "spec",
-          "log",
-          "runs", "bench", "plots", "cli"]
+          "log", "runs", "bench", "plots", "api", "cli"]
 VOCABULARY = {"uvs", "uvs.errors", "uvs.geometry", "uvs.records", "uvs.layout"}
 
 
@@ -84,7 +84,9 @@ def test_stages_import_downwards_only():
 
 
 def test_the_vocabulary_stays_at_the_top_of_uvs():
-    top = sorted(p.stem for p in ROOT.glob("*.py") if p.stem not in ("__init__", "__main__"))
+    # uvs/api.py is the public face, the top layer: the one top-level module that is not
+    top = sorted(p.stem for p in ROOT.glob("*.py")
+                 if p.stem not in ("__init__", "__main__", "api"))
     assert len(top) <= 8, top
     assert {f"uvs.{name}" for name in top} <= VOCABULARY, top
 

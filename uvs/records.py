@@ -53,6 +53,17 @@ class Actuators:
     # an arm under joint control: each joint's (low, high) limit, which its controller knows
     limits: tuple[tuple[float, float], ...] | None = None
 
+    def __post_init__(self) -> None:
+        from uvs.errors import UvsError
+
+        if len(self.kinds) != len(self.names):
+            raise UvsError(f"Actuators.kinds: {len(self.kinds)} kinds for {len(self.names)} "
+                           f"names")
+        bad = [k for k in self.kinds if k not in ("translation", "rotation")]
+        if bad:
+            raise UvsError(f"Actuators.kinds: {bad[0]!r} is not translation or rotation (a "
+                           f"revolute joint is a rotation, in degrees)")
+
     @property
     def count(self) -> int:
         return len(self.names)

@@ -54,3 +54,20 @@ class ServoConfig:
     max_acceleration: tuple[float, ...] | None = None
     visibility: bool = False  # keep every landmark inside the image (uvs.servo.visibility)
     visibility_margin: float = 10.0  # px from the image's border
+
+    def __post_init__(self) -> None:
+        """A word setting outside its choices is refused naming it (a bare KeyError later)."""
+        from uvs.errors import UvsError
+
+        for name, allowed in CHOICES.items():
+            value = getattr(self, name)
+            if value not in allowed:
+                raise UvsError(f"ServoConfig.{name}: {value!r} is not one of "
+                               f"{', '.join(allowed)}")
+
+
+CHOICES = {"method": METHODS + ("ibvs",), "initial_motion": ("optical_axis", "none"),
+           "fixation_mode": ("measured", "computed"), "weighting": ("noise", "none"),
+           "damping": ("frame", "measured"), "joint_limits": ("avoid", "off"),
+           "target_motion": ("estimate", "ignore"),
+           "timing": ("look_then_move", "continuous")}
