@@ -190,3 +190,87 @@ def test_shipped_rig_specs_validate():
         shutil.which("uvs")
         result = CliRunner().invoke(main, ["validate", str(spec)])
         assert result.exit_code == 0, (spec, result.output)
+
+
+def _video(tmp_path: Path, frames: int = 12):
+    """A short video and folder of the example rig's camera moving, and its target images."""
+    import cv2
+
+    spec = importlib_flat()
+    rig = spec.FlatRig()
+    target, labels = rig.target_view()
+    cv2.imwrite(str(tmp_path / "t.png"), target)
+    cv2.imwrite(str(tmp_path / "l.png"), labels)
+    (tmp_path / "frames").mkdir()
+    writer = cv2.VideoWriter(str(tmp_path / "v.avi"), cv2.VideoWriter_fourcc(*"FFV1"), 30,
+                             (640, 480), False)
+    for i in range(frames):
+        rig.move(np.array([0.01, 0.01, 0.02, 0.1, -0.1, 0.2]))
+        image = rig.grab()
+        writer.write(image)
+        cv2.imwrite(str(tmp_path / "frames" / f"{i:03d}.png"), image)
+    writer.release()
+
+
+def importlib_flat():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("flat_rig_t",
+                                                  ROOT / "docs/examples/flat_rig.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_track_measures_every_frame_of_a_video_and_a_folder_and_logs_them(tmp_path):
+    _video(tmp_path)
+    log = tmp_path / "track.mcap"
+    args = ["--target", str(tmp_path / "t.png"), "--landmarks", str(tmp_path / "l.png")]
+    result = CliRunner().invoke(main, ["track", str(tmp_path / "v.avi"), *args, "--log",
+                                       str(log)])
+    assert result.exit_code == 0, result.output
+    assert "frames: 12, tracked 12, lost 0" in result.output, result.output
+    folder = CliRunner().invoke(main, ["track", str(tmp_path / "frames"), *args])
+    assert "frames: 12, tracked 12, lost 0" in folder.output, folder.output
+    data = read_log(log)
+    assert data.result["tracked"] == "12" and len(data.moves) == 12
+    assert all(m.image is not None and m.omega.size == 12 and m.outlines for m in data.moves)
+    replay = CliRunner().invoke(main, ["replay", str(log), "--verify", "--out",
+                                       str(tmp_path / "fig")])
+    assert replay.exit_code == 0 and "largest |omega| difference 0" in replay.output
+
+
+@pytest.mark.parametrize("source, words", [("nowhere.avi", "no such file"),
+                                           ("frames", "a folder with no image")])
+def test_track_refuses_a_source_it_cannot_read(tmp_path, source, words):
+    import cv2
+
+    (tmp_path / "frames").mkdir()
+    labels = np.zeros((60, 60), np.uint8)
+    labels[10:20, 10:40] = labels[20:45, 10:20] = 1  # an L
+    cv2.imwrite(str(tmp_path / "t.png"), labels * 200)
+    cv2.imwrite(str(tmp_path / "l.png"), labels)
+    result = CliRunner().invoke(main, ["track", str(tmp_path / source), "--target",
+                                       str(tmp_path / "t.png"), "--landmarks",
+                                       str(tmp_path / "l.png")])
+    assert result.exit_code == 2 and words in result.output, result.output
+
+
+def test_the_pybullet_arm_rig_is_servoed_eye_to_hand_with_its_own_physics(tmp_path):
+    pytest.importorskip("pybullet")
+    spec = yaml.safe_load((ROOT / "experiments/rigs/pybullet-world.yaml").read_text())
+    spec["rig"]["options"]["size"] = [480, 360]  # half the pixels: a quicker test
+    spec["target"] = {"image": "t.png", "landmarks": "l.png"}
+    spec["log"] = {"dir": str(tmp_path / "logs")}
+    path = tmp_path / "pb.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    assert CliRunner().invoke(main, ["capture", str(path)]).exit_code == 0
+    log = tmp_path / "pb.mcap"
+    result = _run(path, "--log", str(log))
+    assert result.exit_code == 0, result.output
+    assert "status: converged" in result.output, result.output
+    share = float(result.output.split("% of the start-target distance")[0].split("(")[-1])
+    assert share < 1.0, result.output
+    data = read_log(log)
+    assert data.run["rig_truth"] == "true" and data.moves[-1].joints is not None

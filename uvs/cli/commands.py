@@ -367,6 +367,25 @@ def _replay_one(log: str, out_dir: str | None, fmt: str, verify: bool,
 
 
 @main.command()
+@click.argument("source")
+@click.option("--target", "target", required=True, type=click.Path(dir_okay=False),
+              help="The target image (what the camera sees at the target).")
+@click.option("--landmarks", "landmarks", required=True, type=click.Path(dir_okay=False),
+              help="Its label image: 0 nothing, k landmark k.")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False),
+              help="Write every frame, omega and the outlines to this MCAP log.")
+@click.option("--max-frames", type=click.IntRange(1, 10_000_000), default=None,
+              help="Stop after this many frames (a camera runs until Ctrl-C otherwise).")
+def track(source: str, target: str, landmarks: str, log_path: str | None,
+          max_frames: int | None) -> None:
+    """omega of the landmarks of a target image in every frame of SOURCE: a video file, a
+    folder of images, or a camera index."""
+    from uvs.cli.rig import track_source
+
+    track_source(source, target, landmarks, log_path, max_frames)
+
+
+@main.command()
 @click.argument("spec", type=click.Path(dir_okay=False))
 def capture(spec: str) -> None:
     """Write a rig spec's target image and label image from its rig's target_view()."""

@@ -117,3 +117,72 @@ def capture_target(spec: RigSpec) -> list[Path]:
     if hasattr(rig, "close"):
         rig.close()
     return out
+
+
+def track_source(source: str, target: str, landmarks: str, log_path: str | None,
+                 max_frames: int | None) -> None:
+    """``uvs track``: the summary of frames tracked and lost; the log where asked."""
+    from uvs.cli.bad_input import BadInput
+    from uvs.cli.outputs import check_file
+    from uvs.log import RunLog
+    from uvs.rigs.target import read_grey, read_labels
+    from uvs.runs.session import Interrupts, drive
+    from uvs.runs.track import Track, frames_of, track_metadata
+
+    try:
+        image = read_grey(Path(target), "--target")
+        masks = read_labels(Path(landmarks), image.shape, "--landmarks")
+    except UvsError as exc:
+        raise BadInput(str(exc)) from None
+    job = Track(image, masks)
+    frames = frames_of(source, max_frames)
+    try:
+        first = next(frames)
+    except StopIteration:
+        raise BadInput(f"SOURCE: {source}: no frame") from None
+    except UvsError as exc:
+        raise BadInput(str(exc)) from None
+
+    def all_frames():
+        yield first
+        yield from frames
+
+    moves = job.moves(all_frames())
+    interrupts = Interrupts().install()
+    interrupted = False
+    try:
+        if log_path is None:
+            for _ in moves:
+                if interrupts.requested:
+                    interrupted = True
+                    break
+        else:
+            path = check_file("--log", log_path, inputs=[target, landmarks])
+            spec_text = (f"# uvs track\nsource: {source}\ntarget: {target}\n"
+                         f"landmarks: {landmarks}\n")
+            log = RunLog(path, spec_text, track_metadata(source, target, landmarks,
+                                                        " ".join(sys.argv)),
+                         "track", (), job.layout.labels(), annotate=True)
+            status = "tracked"
+            try:
+                log.write_scene([], image, None, job.target_outlines())
+                log.attach("target_labels.png", "image/png", job.labels_png())
+                drive(moves, log, interrupts, None)
+                interrupted = interrupts.requested
+            except KeyboardInterrupt:
+                interrupted = True
+            finally:
+                s = job.summary
+                status = "interrupted" if interrupted else status
+                log.close({"status": status, "reason": s.text(), "moves": str(s.frames),
+                           "frames": str(s.frames), "tracked": str(s.tracked),
+                           "lost": str(s.lost)}, s.frames)
+    except KeyboardInterrupt:
+        interrupted = True
+    except UvsError as exc:
+        raise BadInput(str(exc)) from None
+    click.echo(job.summary.text())
+    if log_path is not None:
+        click.echo(f"log: {log_path}")
+    if interrupted:
+        sys.exit(130)

@@ -298,7 +298,12 @@ def joint_limits(data: LogData, out: Path, fmt: str = "png") -> Path:
 
 
 def replay_figures(data: LogData, out: Path, fmt: str = "png") -> list[Path]:
-    figures = [trajectory, errors, omega, contours, step_limits]
+    """The figures a log can give: no trajectory or pose errors without poses (a rig that
+    gives no truth), no step limits without commands (``uvs track``)."""
+    posed = any(m.cam2world is not None for m in data.moves)
+    commanded = any(m.command.size for m in data.moves)
+    figures = ([trajectory, errors] if posed else []) + [omega, contours] \
+        + ([step_limits] if commanded else [])
     if any(m.joints is not None for m in data.moves):
         figures += [joint_errors, joint_limits]
     return [f(data, out, fmt) for f in figures]

@@ -35,7 +35,7 @@ class Verifier:
         if not data.spec_text:
             self.problem = "the log holds no spec"
             return
-        if data.run.get("rig"):
+        if data.run.get("rig") is not None:  # a rig run or uvs track
             self._rig(data)
             return
         spec = parse_spec(data.spec_text, "spec.yaml")
