@@ -285,6 +285,7 @@ class _Moves:
             target_joints=np.array(rec["/robot/joints"]["target"], float)
             if "/robot/joints" in rec else None,
             robot_note=rec.get("/robot/joints", {}).get("clipped", ""),
+            features_note=om.get("features", ""),
             time=rec.get("time"))
         if "/robot/joints" in rec:
             out.links[seq] = np.array(rec["/robot/joints"]["links"], float)

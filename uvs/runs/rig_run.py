@@ -21,6 +21,7 @@ from uvs.runs.run import RunResult
 from uvs.servo import Controller
 from uvs.spec.rig import RigSpec, designate
 from uvs.vision.extractor import contour_extractor
+from uvs.vision.texture import TextureFeatures
 
 
 class RigRun:
@@ -56,9 +57,10 @@ class RigRun:
                            f"{self.target_image.shape[1]} x {self.target_image.shape[0]}")
         self._first: np.ndarray | None = first
         h, w = first.shape
-        self.features = contour_extractor(self.target_image, len(self.masks), w,
-                                          (0, 0, w, h), self.masks)
-        self.layout = FeatureLayout.of("affine", len(self.masks))
+        self.features = TextureFeatures(self.target_image, self.masks, w, spec.appearance) \
+            if spec.features == "texture" else \
+            contour_extractor(self.target_image, len(self.masks), w, (0, 0, w, h), self.masks)
+        self.layout = FeatureLayout.of(spec.appearance, len(self.masks))
         joints = self.guard.joints if hasattr(self.rig, "joints") else None
         self.controller = Controller(self._measure, self.guard.move, self.actuators, cfg,
                                      layout=self.layout, joints=joints)

@@ -7,6 +7,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from uvs import __version__
 from uvs.log import RunLog
 from uvs.records import Move
@@ -20,6 +22,7 @@ def rig_metadata(run: RigRun, command_line: str) -> dict[str, str]:
     spec = run.spec
     return {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
             "method": spec.servo.method, "calibrated": "false", "appearance": spec.appearance,
+            "features": spec.features,
             "robot": f"rig {spec.rig.driver}", "rig": spec.rig.driver,
             "rig_truth": "true" if run.truth else "false",
             "dry_run": "true" if run.guard.dry_run else "false",
@@ -37,7 +40,7 @@ def logged_rig_run(run: RigRun, spec_text: str, path: Path, command_line: str = 
     log = RunLog(path, spec_text, rig_metadata(run, command_line), spec.servo.method,
                  run.actuators.names, run.layout.labels(),
                  run.actuators.names if hasattr(run.rig, "joints") else (), None, live,
-                 spec.log.annotations, None if limits is None else [list(x) for x in limits])
+                 spec.log.annotations, None if limits is None else np.asarray(limits, float))
     result: RunResult | None = None
     try:
         log.write_scene([], run.target_image, None, run.target_outlines())

@@ -14,6 +14,7 @@ from uvs.records import Move
 from uvs.robots.arm import Arm
 from uvs.runs.run import Run, RunResult
 from uvs.spec.schema import Spec
+from uvs.vision.texture import TextureFeatures
 
 
 class Interrupts:
@@ -119,6 +120,12 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
         log.write_scene([lm.world_vertices() for lm in scene.landmarks], target_image,
                         scene.target_points if scene.contours is None else None,
                         None if scene.contours is None else scene.contours.target_outlines)
+        if spec.features == "texture":  # what replay --verify aligns with
+            import cv2
+
+            assert isinstance(scene.contours, TextureFeatures)
+            log.attach("target_labels.png", "image/png",
+                       cv2.imencode(".png", scene.contours.labels())[1].tobytes())
         drive(run.moves(), log, interrupts, on_move)
         result = run.result if run.result is not None else run.interrupt()
     except KeyboardInterrupt:

@@ -9,10 +9,12 @@ from uvs.log import LogData
 from uvs.records import Move
 from uvs.rigs.target import masks_of
 from uvs.runs.run import look_of
+from uvs.spec.file import load_yaml
 from uvs.spec.schema import parse_spec
 from uvs.vision.contours import ContourFeatures
 from uvs.vision.extractor import contour_extractor
 from uvs.vision.projective import appearance_of
+from uvs.vision.texture import TextureFeatures
 from uvs.vision.tracking import TrackedContours
 from uvs.world.sim import canvas_of, designations
 
@@ -30,13 +32,17 @@ class Verifier:
     def __init__(self, data: LogData):
         self.data, self.worst, self.checked = data, 0.0, 0
         self.problem = ""
-        self.features: ContourFeatures | TrackedContours | None = None
+        self.features: ContourFeatures | TrackedContours | TextureFeatures | None = None
         self.tracked = False
         if not data.spec_text:
             self.problem = "the log holds no spec"
             return
         if data.run.get("rig") is not None:  # a rig run or uvs track
             self._rig(data)
+            return
+        raw = load_yaml(data.spec_text, "spec.yaml")
+        if isinstance(raw, dict) and raw.get("features") == "texture":
+            self._texture(data, str(raw.get("appearance", "affine")))
             return
         spec = parse_spec(data.spec_text, "spec.yaml")
         self.width = spec.camera.resolution[0]
@@ -65,6 +71,9 @@ class Verifier:
 
     def _rig(self, data: LogData) -> None:
         """A rig run: tracked from the logged target image and label image, as in the run."""
+        if data.run.get("features") == "texture":
+            self._texture(data, data.run.get("appearance", "affine"))
+            return
         self.pad, self.appearance, self.contours = 0, "affine", True
         if data.target_image is None or data.target_labels is None:
             self.problem = "the rig log holds no target image or label image"
@@ -74,6 +83,19 @@ class Verifier:
         masks = masks_of(data.target_labels, "target_labels.png")
         self.features = contour_extractor(data.target_image, len(masks), w, (0, 0, w, h),
                                           masks)
+        self.tracked = True
+
+    def _texture(self, data: LogData, appearance: str) -> None:
+        """Textured landmarks: aligned on the logged images from the logged target image and
+        label image, as in the run (the textures themselves are not needed)."""
+        self.pad, self.contours = 0, True
+        self.appearance = "projective" if appearance == "projective" else "affine"
+        if data.target_image is None or data.target_labels is None:
+            self.problem = "the log holds no target image or label image"
+            return
+        self.width = data.target_image.shape[1]
+        masks = masks_of(data.target_labels, "target_labels.png")
+        self.features = TextureFeatures(data.target_image, masks, self.width, self.appearance)
         self.tracked = True
 
     def _canvas(self, image: np.ndarray) -> np.ndarray:
@@ -103,7 +125,8 @@ class Verifier:
         if self.problem:
             return f"verify: {self.problem}"
         source = "points" if self.features is None else \
-            "images, tracked as in the run" if self.tracked else "images"
+            "images, aligned as in the run" if isinstance(self.features, TextureFeatures) \
+            else "images, tracked as in the run" if self.tracked else "images"
         return f"verify: {self.checked} moves recomputed from recorded {source}; largest " \
                f"|omega| difference {self.worst:.3g}"
 

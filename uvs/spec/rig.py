@@ -58,14 +58,17 @@ class RigSpec(Strict):
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
     rig: RigSection
     target: RigTargetSpec
-    features: Literal["contours"] = "contours"
-    appearance: Literal["affine"] = "affine"
+    features: Literal["contours", "texture"] = "contours"
+    appearance: Literal["affine", "projective"] = "affine"
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
 
     @model_validator(mode="after")
     def _what_a_rig_runs(self) -> RigSpec:
         s = self.servo
+        if self.appearance == "projective" and self.features != "texture":
+            raise ValueError("appearance: projective through a rig needs features: texture (the "
+                             "homography by direct alignment); contours are tracked affine")
         if s.method == "ibvs":
             raise ValueError("servo.method: ibvs is the calibrated baseline, which needs the "
                              "simulator's depths; a rig runs calibration, perturbation or "
@@ -89,8 +92,9 @@ class RigSpec(Strict):
         # contours are measured only inside the image: the view-keeping step is on unless the
         # spec turns it off
         visibility = self.servo.visibility.enabled
-        return servo_config_of(self.servo, "none" if self.servo.weighting == "auto"
-                               else self.servo.weighting,
+        weighting = self.servo.weighting if self.servo.weighting != "auto" else \
+            ("noise" if self.appearance == "projective" else "none")
+        return servo_config_of(self.servo, weighting,
                                True if visibility is None else visibility)
 
 

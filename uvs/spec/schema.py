@@ -12,6 +12,7 @@ a simulated camera can serve, small enough that no value can exhaust memory or t
 from __future__ import annotations
 
 import difflib
+import functools
 import types
 import typing
 from pathlib import Path
@@ -74,6 +75,10 @@ class LandmarkSpec(Strict):
     # world: placed in the world; end: carried by the arm's end link (position and rotation
     # in its frame), watched by a fixed camera
     frame: Literal["world", "end"] = "world"
+    # an image (a path relative to the spec) filling the polygon: its box in the plane spans
+    # the image (features: texture aligns on it)
+    texture: Annotated[str, Field(min_length=1, max_length=1024, pattern=r"^[^\x00]*$")] | \
+        None = None
 
     @model_validator(mode="after")
     def _one_shape(self) -> LandmarkSpec:
@@ -388,7 +393,7 @@ class Spec(Strict):
     robot: RobotSpec = RobotSpec()
     target: PoseSpec
     start: PoseSpec
-    features: Literal["points", "contours"] = "points"
+    features: Literal["points", "contours", "texture"] = "points"
     appearance: Literal["affine", "projective"] = "affine"  # 6 or 8 parameters per landmark
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
@@ -444,7 +449,8 @@ class Spec(Strict):
             if lm.frame == "end":
                 assert end is not None
                 plane = end @ plane
-            out.append(Landmark(lm.polygon(), plane))
+            out.append(Landmark(lm.polygon(), plane,
+                                None if lm.texture is None else read_texture(lm.texture)))
         return out
 
     def carried_planes(self) -> list[tuple[int, np.ndarray]]:
@@ -593,6 +599,7 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
             problem += f" (and {len(errors) - 1} more problem{'s' * (len(errors) > 2)})"
         raise SpecError(path, key, problem) from None
     spec = _with_urdf(spec, path)
+    spec = _with_textures(spec, path)
     _check_margin(spec, path)
     _check_visibility(spec, path)
     check_appearance(spec, path)
@@ -621,7 +628,7 @@ def with_appearance(spec: Spec, appearance: str | None, path: str = "<spec>") ->
 
 def check_appearance(spec: Spec, path: str) -> None:
     """Projective appearance needs four vertices a landmark, and no scene with contours."""
-    if spec.appearance != "projective":
+    if spec.appearance != "projective" or spec.features == "texture":
         return
     if spec.scene.active and spec.features == "contours":
         raise SpecError(path, "scene", "the projective alignment compares grey levels, which "
@@ -631,6 +638,55 @@ def check_appearance(spec: Spec, path: str) -> None:
             raise SpecError(path, f"landmarks[{i}].vertices", "appearance: projective fits a "
                             f"homography, which needs at least 4 vertices (got "
                             f"{len(lm.polygon())})")
+
+
+def read_texture(path: str) -> np.ndarray:
+    """A texture file as grey uint8 (read once per path and process)."""
+    return _read_texture(str(path)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _read_texture(path: str) -> np.ndarray:
+    import cv2
+
+    image = cv2.imread(path, cv2.IMREAD_GRAYSCALE) if Path(path).is_file() else None
+    if image is None:
+        raise ValueError(f"cannot read {path} as an image")
+    return image
+
+
+def _with_textures(spec: Spec, path: str) -> Spec:
+    """Each ``landmarks[i].texture`` resolved against the spec's folder and checked (it loads,
+    at least 8 x 8 pixels); ``features: texture`` needs plain scenes without distortion."""
+    from uvs.world.texture import MIN_SIZE
+
+    landmarks = list(spec.landmarks)
+    for i, lm in enumerate(landmarks):
+        if lm.texture is None:
+            continue
+        target = Path(lm.texture) if Path(lm.texture).is_absolute() \
+            else Path(path).parent / lm.texture
+        key = f"landmarks[{i}].texture"
+        try:
+            image = _read_texture(str(target.resolve()))
+        except ValueError:
+            raise SpecError(path, key, f"cannot read {target} as an image") from None
+        if min(image.shape) < MIN_SIZE:
+            raise SpecError(path, key, f"{target} is {image.shape[1]} x {image.shape[0]} px: "
+                            f"a texture needs at least {MIN_SIZE} x {MIN_SIZE}")
+        if any(spec.camera.distortion):
+            raise SpecError(path, key, "a texture is mapped by the plane's homography, which "
+                            "lens distortion bends: camera.distortion must be zero")
+        landmarks[i] = lm.model_copy(update={"texture": str(target.resolve())})
+    if spec.features == "texture":
+        if spec.scene.active:
+            raise SpecError(path, "scene", "features: texture renders plain scenes only "
+                            "(textured landmarks over a background image: "
+                            "scene.background.image is not composed with them yet)")
+        if not any(lm.texture for lm in landmarks):
+            raise SpecError(path, "features", "texture aligns on the landmarks' textures, and "
+                            "no landmark has one (landmarks[i].texture)")
+    return spec.model_copy(update={"landmarks": landmarks})
 
 
 def _with_urdf(spec: Spec, path: str) -> Spec:

@@ -10,12 +10,17 @@ import numpy as np
 from uvs.geometry import apply
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Landmark:
-    """A planar polygon: (N, 2) vertices in its plane and the (4, 4) ``plane2world`` pose."""
+    """A planar polygon: (N, 2) vertices in its plane and the (4, 4) ``plane2world`` pose.
+
+    ``texture`` (grey uint8, optional) fills the polygon: the image spans the polygon's
+    bounding box in its plane, its first row at the box's largest y (see
+    :func:`uvs.world.texture.texture_corners`)."""
 
     vertices: np.ndarray
     plane2world: np.ndarray
+    texture: np.ndarray | None = None
 
     def world_vertices(self) -> np.ndarray:
         """(N, 3) vertices in the world frame (computed once; the landmark is frozen)."""

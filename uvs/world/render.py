@@ -94,7 +94,10 @@ def render(landmarks: Sequence[Landmark], cam2world: np.ndarray,
         uv = image_polygon(landmark, cam2world, intrinsics, jitter, rng)
         if len(uv) == 0:
             continue
-        _fill_coverage(image, uv)
+        if landmark.texture is None:
+            _fill_coverage(image, uv)
+        else:
+            _fill_texture(image, uv, landmark, cam2world, intrinsics)
     return image
 
 
@@ -181,6 +184,22 @@ def _fill_coverage(image: np.ndarray, uv: np.ndarray) -> None:
     level = np.rint(cov * FOREGROUND).astype(np.uint8)
     region = image[r0:r0 + cov.shape[0], c0:c0 + cov.shape[1]]
     np.maximum(region, level, out=region)
+
+
+def _fill_texture(image: np.ndarray, uv: np.ndarray, landmark: Landmark,
+                  cam2world: np.ndarray, intrinsics: Intrinsics) -> None:
+    """A textured landmark over what is drawn: its texture, weighted by the exact coverage."""
+    from uvs.world.texture import textured
+
+    cov, r0, c0 = coverage(uv, *image.shape)
+    if cov.size == 0:
+        return
+    tex = textured(landmark, cam2world, intrinsics, (r0, c0, cov.shape[0], cov.shape[1]))
+    if tex is None:
+        return
+    region = image[r0:r0 + cov.shape[0], c0:c0 + cov.shape[1]]
+    mixed = cov * tex + (1.0 - cov) * region
+    region[:] = np.clip(np.rint(mixed), 0, 255).astype(np.uint8)
 
 
 def degrade(image: np.ndarray, blur: float = 0.0, grey_noise: float = 0.0,

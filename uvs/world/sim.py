@@ -17,11 +17,12 @@ from uvs.vision.affine import fixation_point
 from uvs.vision.contours import ContourFeatures
 from uvs.vision.extractor import contour_extractor
 from uvs.vision.projective import appearance_of
+from uvs.vision.texture import TextureFeatures
 from uvs.vision.tracking import MARGIN_FRACTION, MARGIN_PX, TrackedContours
 from uvs.world.camera import Intrinsics, in_front, in_image, project
 from uvs.world.frames import Box, Clean, Frames
 from uvs.world.landmarks import Landmark
-from uvs.world.render import degrade, image_polygon, render, render_view
+from uvs.world.render import coverage, degrade, image_polygon, render, render_view
 from uvs.world.scene_render import Camera, Look
 
 # a scene is composed this far around a landmark, in its image size, and at least REACH_PX:
@@ -38,6 +39,21 @@ def canvas_of(intrinsics: Intrinsics, bounded: bool, features: str) -> tuple[int
     w, h = intrinsics.width, intrinsics.height
     return pad, Intrinsics(w + 2 * pad, h + 2 * pad, intrinsics.focal_length,
                            intrinsics.projection, intrinsics.distortion)
+
+
+def texture_designations(landmarks: Sequence[Landmark], target2world: np.ndarray,
+                         canvas: Intrinsics) -> list[np.ndarray]:
+    """Each landmark's pixels at the target pose (at least half covered): the patches that
+    direct alignment is taught with."""
+    out = []
+    for lm in landmarks:
+        mask = np.zeros((canvas.height, canvas.width), bool)
+        uv = image_polygon(lm, target2world, canvas)
+        if len(uv):
+            cov, r0, c0 = coverage(uv, canvas.height, canvas.width)
+            mask[r0:r0 + cov.shape[0], c0:c0 + cov.shape[1]] = cov >= 0.5
+        out.append(mask)
+    return out
 
 
 def designations(look: Look, landmarks: Sequence[Landmark], target2world: np.ndarray,
@@ -70,7 +86,7 @@ class Scene:
             raise TargetViewError("a landmark is not visible from the target pose")
         self.target_points: list[np.ndarray] = target_points
         self.fixation_target = fixation_point([p.mean(axis=0) for p in self.target_points])
-        self.contours: ContourFeatures | TrackedContours | None = None
+        self.contours: ContourFeatures | TrackedContours | TextureFeatures | None = None
         w, h = intrinsics.width, intrinsics.height
         self.pad, self.canvas = canvas_of(intrinsics, bounded, features)
         self.camera = Camera(look, self.landmarks, target2world, self.canvas) \
@@ -87,6 +103,12 @@ class Scene:
                 self.camera.designations(self.landmarks, target2world, self.canvas)
             self.contours = contour_extractor(self.target_image, len(self.landmarks), w, inset,
                                               marks, appearance)
+        elif features == "texture":  # each landmark's pixels at the target designate its patch
+            self.target_image = self.target_view(target2world, target_frames, None)
+            self.contours = TextureFeatures(self.target_image,
+                                            texture_designations(self.landmarks, target2world,
+                                                                 self.canvas),
+                                            w, appearance)
 
     def target_view(self, target2world: np.ndarray, frames: int,
                     look: Look | None) -> np.ndarray:
