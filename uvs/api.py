@@ -35,7 +35,7 @@ def load_spec(path: str | Path):
     return load_any(path)[0]
 
 
-def load_servo(servo: Mapping[str, Any] | str | Path = (), appearance: str = "affine",
+def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: str = "affine",
                view: bool = False) -> ServoConfig:
     """The controller's settings from a ``servo:`` block alone: a mapping (as the YAML's), or a
     YAML file holding one (at its top, or under ``servo:``). ``view``: keep the landmarks in the
@@ -46,7 +46,7 @@ def load_servo(servo: Mapping[str, Any] | str | Path = (), appearance: str = "af
     from uvs.spec.schema import ServoSpec, _describe, servo_config_of
 
     where = "servo"
-    raw: Any = servo
+    raw: Any = {} if servo is None else servo
     if isinstance(servo, (str, Path)):
         where = str(servo)
         raw = load_yaml(read_text(servo), where)

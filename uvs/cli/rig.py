@@ -19,6 +19,7 @@ def run_rig(spec: RigSpec, text: str, spec_path: str, log_path: str | None, no_l
     from uvs.rigs.contract import RigFault
     from uvs.runs.rig_run import RigRun, rig_summary
     from uvs.runs.rig_session import logged_rig_run
+    from uvs.runs.run import RunResult
     from uvs.runs.session import Interrupts, default_log_path
 
     path = None
@@ -34,12 +35,13 @@ def run_rig(spec: RigSpec, text: str, spec_path: str, log_path: str | None, no_l
     interrupts = Interrupts().install()
     try:
         run = RigRun(spec, dry_run=dry_run, on_command=show)
-    except RigFault as fault:  # the rig failed while being set up: nothing was logged
-        raise BadInput(str(fault)) from None
+    except RigFault as early:  # the rig failed while being set up: nothing was logged
+        raise BadInput(str(early)) from None
     except UvsError as exc:
         raise BadInput(str(exc)) from None
     server = None
     fault: RigFault | None = None
+    result: RunResult | None = None
     try:
         if live:
             from uvs.log.live import LiveServer
@@ -55,13 +57,15 @@ def run_rig(spec: RigSpec, text: str, spec_path: str, log_path: str | None, no_l
             except KeyboardInterrupt:
                 result = run.interrupt()
             except RigFault as exc:
-                fault, result = exc, run.interrupt("rig_error", str(exc))
+                fault = exc
+                result = run.interrupt("rig_error", str(exc))
         else:
             try:
                 result = logged_rig_run(run, text, Path(path), " ".join(sys.argv),
                                         interrupts=interrupts, live=server)
             except RigFault as exc:
-                fault, result = exc, run.result  # type: ignore[assignment]
+                fault = exc
+                result = run.result
     finally:
         run.guard.stop()
         note = run.guard.close()
@@ -101,7 +105,7 @@ def capture_target(spec: RigSpec) -> list[Path]:
     except Exception as exc:
         raise RigError(f"rig.target_view() raised {type(exc).__name__}: {exc}") from None
     grey = grey_of(image, "rig.target_view")
-    labels = np.asarray(labels)
+    labels = np.asarray(labels, np.uint16)
     if labels.shape != grey.shape:
         raise RigError(f"rig.target_view: labels {labels.shape}, image {grey.shape}")
     masks_of(labels, "rig.target_view")
@@ -111,7 +115,7 @@ def capture_target(spec: RigSpec) -> list[Path]:
                                                              else np.uint16))):
         path = Path(name)
         path.parent.mkdir(parents=True, exist_ok=True)
-        if not cv2.imwrite(str(path), data):
+        if not cv2.imwrite(str(path), np.asarray(data)):
             raise RigError(f"{path}: could not be written")
         out.append(path)
     if hasattr(rig, "close"):

@@ -64,7 +64,8 @@ def actuators_of(rig: object, where: str = "rig") -> Actuators:
     for name in ("grab", "move"):
         if not callable(getattr(rig, name)):
             raise RigError(f"{where}.{name}: not callable")
-    axes, kinds = _strings(rig.axes, f"{where}.axes"), _strings(rig.kinds, f"{where}.kinds")
+    axes = _strings(getattr(rig, "axes"), f"{where}.axes")  # noqa: B009 - any object
+    kinds = _strings(getattr(rig, "kinds"), f"{where}.kinds")  # noqa: B009
     if not axes:
         raise RigError(f"{where}.axes: no axis")
     if len(kinds) != len(axes):
