@@ -7,7 +7,8 @@ The alignment is OpenCV's enhanced correlation coefficient (``cv2.findTransformE
 Evangelidis & Psarakis 2008): Gauss-Newton on the zero-mean normalised correlation between the
 template and the warped image, so a change of brightness and contrast does not move it. It runs
 coarse to fine over an image pyramid (``LEVELS``), warm-started from the previous frame's map
-On the first frame (and after a lost one) the map starts from a coarse global estimate: ORB
+On the first frame, after a lost one, and where the previous frame's map does not lead to a
+match (a large move), the map starts from a coarse global estimate: ORB
 keypoints of the patch matched in the whole image, a RANSAC fit of the map to them (the identity
 where too few match). The map's differential invariants are omega, as for every other feature:
 ``current = A (x - c) + c + t`` about the patch's centroid ``c``.
@@ -151,8 +152,18 @@ class TextureFeatures:
         return warp / warp[2, 2]
 
     def _align(self, i: int, pyramid: list[np.ndarray]) -> tuple[np.ndarray, float, str]:
-        """The warp of patch ``i`` into the image and its correlation, or a reason."""
-        warp = self.warps[i].copy() if self.started[i] else self._global(i, pyramid[0])
+        """The warp of patch ``i`` into the image and its correlation, or a reason: from the
+        previous frame's warp, and where that does not reach a correlation of
+        ``min_correlation`` (a large move), from a global start."""
+        if self.started[i]:
+            warp, rho, reason = self._refine(i, pyramid, self.warps[i].copy())
+            if not reason and rho >= self.min_correlation:
+                return warp, rho, reason
+        return self._refine(i, pyramid, self._global(i, pyramid[0]))
+
+    def _refine(self, i: int, pyramid: list[np.ndarray], warp: np.ndarray
+                ) -> tuple[np.ndarray, float, str]:
+        """ECC from ``warp``, coarse to fine."""
         rho = 0.0
         criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, ITERATIONS, EPSILON)
         for level in range(self.levels - 1, -1, -1):
