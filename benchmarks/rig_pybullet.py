@@ -10,7 +10,8 @@ spec's seed, redrawn until both landmarks lie whole in the start image (the same
 both sides). The rig side servoes through the rig with PyBullet's physics and renderer; the
 uvs side builds the same arm from the same URDF (PyBullet's copy of the iiwa's), the same
 camera (its field of view as a focal length), landmarks, target and starts as a uvs spec with
-contours, and runs uvs's simulator (exact moves, exact-coverage rendering). Success: within 1%
+contours and a bounded field of view (so the view-keeping step is on, as in a rig run), and
+runs uvs's simulator (exact moves, exact-coverage rendering). Success: within 1%
 of the start-target distance and 1 degree, from each side's truth. ``--times`` adds each side's
 median seconds a run and what uvs adds to a rig run: its own time (the run's wall time less
 the rig's grab and move) over the rig's: a report of times, measured again when written, never
@@ -81,7 +82,9 @@ def uvs_spec(rig, rig_spec, start: np.ndarray) -> dict:
     servo = rig_spec.servo.model_dump(mode="json", exclude_defaults=True)
     return {
         "name": f"{rig_spec.name}-uvs", "seed": rig_spec.seed,
-        "camera": {"resolution": [w, h], "focal_length": float(focal)},
+        # a real camera's bounded view, and the view-keeping step on, as the rig run has it
+        "camera": {"resolution": [w, h], "focal_length": float(focal),
+                   "field_of_view": "bounded"},
         "landmarks": landmarks,
         "robot": {"model": "urdf", "urdf": str(Path(pybullet_data.getDataPath())
                                                / "kuka_iiwa" / "model.urdf"),
