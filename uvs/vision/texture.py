@@ -6,7 +6,8 @@ correspondence.
 The alignment is OpenCV's enhanced correlation coefficient (``cv2.findTransformECCWithMask``,
 Evangelidis & Psarakis 2008): Gauss-Newton on the zero-mean normalised correlation between the
 template and the warped image, so a change of brightness and contrast does not move it. It runs
-coarse to fine over an image pyramid (``LEVELS``), warm-started from the previous frame's map
+coarse to fine over an image pyramid (``LEVELS``); warm-started from the previous frame's map
+(on the finest level alone)
 On the first frame, after a lost one, and where the previous frame's map does not lead to a
 match (a large move), the map starts from a coarse global estimate: ORB
 keypoints of the patch matched in the whole image, a RANSAC fit of the map to them (the identity
@@ -77,6 +78,18 @@ def _patch(image: np.ndarray, mask: np.ndarray, width: int, index: int) -> Patch
     if aligned.sum() < MIN_PIXELS:
         aligned = sub
     return Patch(box, template, aligned, centroid, outline, spread)
+
+
+class _Pyramid:
+    """An image's pyramid, its coarser levels made when first asked for."""
+
+    def __init__(self, image: np.ndarray):
+        self.levels = [image]
+
+    def __getitem__(self, level: int) -> np.ndarray:
+        while len(self.levels) <= level:
+            self.levels.append(cv2.pyrDown(self.levels[-1]))
+        return self.levels[level]
 
 
 def _pyramid(image: np.ndarray, levels: int) -> list[np.ndarray]:
@@ -151,37 +164,46 @@ class TextureFeatures:
         warp[:found.shape[0]] = found
         return warp / warp[2, 2]
 
-    def _align(self, i: int, pyramid: list[np.ndarray]) -> tuple[np.ndarray, float, str]:
+    def _align(self, i: int, pyramid: _Pyramid) -> tuple[np.ndarray, float, str]:
         """The warp of patch ``i`` into the image and its correlation, or a reason: from the
         previous frame's warp, and where that does not reach a correlation of
         ``min_correlation`` (a large move), from a global start."""
-        if self.started[i]:
-            warp, rho, reason = self._refine(i, pyramid, self.warps[i].copy())
+        if self.started[i]:  # a nearby map: the finest level is enough, unless it fails
+            warp, rho, reason = self._refine(i, pyramid, self.warps[i].copy(), 1)
             if not reason and rho >= self.min_correlation:
                 return warp, rho, reason
-        return self._refine(i, pyramid, self._global(i, pyramid[0]))
+        return self._refine(i, pyramid, self._global(i, pyramid[0]), self.levels)
 
-    def _refine(self, i: int, pyramid: list[np.ndarray], warp: np.ndarray
+    def _refine(self, i: int, pyramid: _Pyramid, warp: np.ndarray, levels: int
                 ) -> tuple[np.ndarray, float, str]:
-        """ECC from ``warp``, coarse to fine."""
+        """ECC from ``warp``, coarse to fine over the ``levels`` finest levels."""
         rho = 0.0
         criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, ITERATIONS, EPSILON)
-        for level in range(self.levels - 1, -1, -1):
+        for level in range(levels - 1, -1, -1):
             scale = np.diag([2.0 ** -level, 2.0 ** -level, 1.0])
             w = scale @ warp @ np.linalg.inv(scale)
             w = w / w[2, 2]
+            template = self._templates[i][level]
+            # the image read only around where the patch is expected (ECC takes the gradient
+            # of all of its input)
+            crop = _around(w, template.shape, pyramid[level].shape)
+            if crop is None:
+                return warp, 0.0, "its patch is outside the image"
+            x0, y0, x1, y1 = crop
+            image = np.ascontiguousarray(pyramid[level][y0:y1, x0:x1])
+            shift = np.array([[1.0, 0.0, -x0], [0.0, 1.0, -y0], [0.0, 0.0, 1.0]])
+            w = shift @ w
             guess = (w if self.motion == cv2.MOTION_HOMOGRAPHY else w[:2]).astype(np.float32)
-            image = pyramid[level]
             try:
                 rho, found = cv2.findTransformECCWithMask(
-                    self._templates[i][level], image, self._masks[i][level],
-                    self._valid(image.shape), guess, self.motion, criteria, SMOOTHING)
+                    template, image, self._masks[i][level], self._valid(image.shape), guess,
+                    self.motion, criteria, SMOOTHING)
             except cv2.error as exc:
                 text = str(exc).split("error: ")[-1].strip()
                 return warp, 0.0, f"alignment failed at pyramid level {level} ({text[:300]})"
             full = np.eye(3)
             full[:found.shape[0]] = found
-            warp = np.linalg.inv(scale) @ full @ scale
+            warp = np.linalg.inv(scale) @ np.linalg.inv(shift) @ full @ scale
             warp = warp / warp[2, 2]
         return warp, float(rho), ""
 
@@ -194,7 +216,7 @@ class TextureFeatures:
 
     def measure(self, image: np.ndarray) -> Measurement:
         h, w = image.shape[:2]
-        pyramid = _pyramid(image.astype(np.float32), self.levels)
+        pyramid = _Pyramid(image.astype(np.float32))
         blocks, centroids, targets, extents, target_extents, notes = [], [], [], [], [], []
         for i, p in enumerate(self.patches):
             warp, rho, reason = self._align(i, pyramid)
@@ -252,6 +274,22 @@ class TextureFeatures:
 
     def window(self) -> None:
         return None  # the whole frame is read
+
+
+def _around(warp: np.ndarray, template: tuple[int, ...], image: tuple[int, ...]
+            ) -> tuple[int, int, int, int] | None:
+    """The part of the image the template's box lands in under ``warp``, grown by a quarter
+    of its size and 8 px for the motion still to find; None when it misses the image."""
+    h, w = template[:2]
+    box = _apply(warp, np.array([[0, 0], [w, 0], [w, h], [0, h]], float))
+    lo, hi = box.min(axis=0), box.max(axis=0)
+    grow = 0.25 * (hi - lo) + 8
+    x0, y0 = np.floor(lo - grow).astype(int)
+    x1, y1 = np.ceil(hi + grow).astype(int)
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, image[1]), min(y1, image[0])
+    if x1 - x0 < 8 or y1 - y0 < 8:
+        return None
+    return int(x0), int(y0), int(x1), int(y1)
 
 
 def _shift(p: Patch) -> np.ndarray:
