@@ -23,7 +23,6 @@ __all__ = ["Actuators", "Measurement", "Move", "Outcome", "ServoConfig", "SpecEr
            "omega", "read_log", "run", "run_rig", "tracker"]
 
 METHODS = ("calibration", "perturbation", "broyden")  # what the blind controller runs
-KINDS = ("translation", "rotation")
 
 
 def load_spec(path: str | Path):
@@ -40,10 +39,8 @@ def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: 
     """The controller's settings from a ``servo:`` block alone: a mapping (as the YAML's), or a
     YAML file holding one (at its top, or under ``servo:``). ``view``: keep the landmarks in the
     image (``servo.visibility`` unset). :class:`SpecError` names the key."""
-    from pydantic import ValidationError
-
     from uvs.spec.file import load_yaml, read_text
-    from uvs.spec.schema import ServoSpec, _describe, servo_config_of
+    from uvs.spec.schema import ServoSpec, servo_config_of, validated
 
     where = "servo"
     raw: Any = {} if servo is None else servo
@@ -55,11 +52,7 @@ def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: 
     raw = dict(raw) if isinstance(raw, Mapping) else raw
     if not isinstance(raw, dict):
         raise SpecError(where, "servo", "a mapping of servo keys (method, step_limit, ...)")
-    try:
-        section = ServoSpec.model_validate(raw)
-    except ValidationError as exc:
-        key, problem = _describe(dict(exc.errors()[0]))
-        raise SpecError(where, f"servo.{key}" if key else "servo", problem) from None
+    section = validated(ServoSpec, raw, where, "servo")
     if appearance not in ("affine", "projective"):
         raise UvsError(f"appearance: affine or projective, got {appearance!r}")
     weighting = section.weighting if section.weighting != "auto" else \
@@ -75,12 +68,7 @@ def actuators(names: Sequence[str], kinds: Sequence[str], optical_axis: int | No
     names, kinds = tuple(names), tuple(kinds)
     if not names or not all(isinstance(n, str) for n in names):
         raise UvsError("names: one string per axis")
-    if len(kinds) != len(names):
-        raise UvsError(f"kinds: {len(kinds)} kinds for {len(names)} names")
-    bad = [k for k in kinds if k not in KINDS]
-    if bad:
-        raise UvsError(f"kinds: {bad[0]!r} is not translation or rotation (a revolute joint "
-                       f"is a rotation, in degrees)")
+    Actuators(names, kinds)  # the kinds checked (UvsError naming them)
     count = len(names)
     for name, value in (("optical_axis", optical_axis),):
         if value is not None and not 0 <= int(value) < count:

@@ -11,14 +11,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
 from uvs.errors import SpecError, UvsError
 from uvs.rigs.driver import source_path, split
 from uvs.rigs.target import polygon_masks, read_grey, read_labels
 from uvs.servo.config import ServoConfig
 from uvs.spec.file import load_yaml, read_text
-from uvs.spec.schema import LogSpec, ServoSpec, Spec, _describe, servo_config_of, spec_from_mapping
+from uvs.spec.schema import LogSpec, ServoSpec, Spec, servo_config_of, spec_from_mapping, validated
 from uvs.spec.types import Strict
 
 Path_ = Annotated[str, Field(min_length=1, max_length=1024, pattern=r"^[^\x00]*$")]
@@ -105,14 +105,7 @@ def is_rig_spec(raw: Any) -> bool:
 def rig_spec_from_mapping(raw: Any, path: str, check_target: bool = True) -> RigSpec:
     """Validate a rig spec (parsed YAML); ``target``: check that the target image and its
     designations load (``check_target`` off for ``uvs capture``, which writes them)."""
-    try:
-        spec = RigSpec.model_validate(raw)
-    except ValidationError as exc:
-        errors = exc.errors()
-        key, problem = _describe(dict(errors[0]))
-        if len(errors) > 1:
-            problem += f" (and {len(errors) - 1} more problem{'s' * (len(errors) > 2)})"
-        raise SpecError(path, key, problem) from None
+    spec = validated(RigSpec, raw, path)
     base = Path(path).parent
     try:
         split(spec.rig.driver)

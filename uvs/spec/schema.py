@@ -33,6 +33,7 @@ from uvs.world.camera import Intrinsics, in_front
 from uvs.world.landmarks import Landmark, preset_vertices
 
 Coefficient = Annotated[float, Field(ge=-10, le=10)]
+M = typing.TypeVar("M", bound=BaseModel)
 
 
 class CameraSpec(Strict):
@@ -586,18 +587,25 @@ def parse_spec(text: str, path: str = "<spec>") -> Spec:
     return spec_from_mapping(load_yaml(text, path), path)
 
 
-def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
-    """Validate a spec given as parsed YAML (a mapping); :class:`SpecError` as parse_spec."""
-    if not isinstance(raw, dict):
-        raise SpecError(path, "", "the spec must be a mapping of keys (name, landmarks, ...)")
+def validated(model: type[M], raw: Any, path: str, prefix: str = "") -> M:
+    """``raw`` validated as ``model``; :class:`SpecError` naming ``path``, the first problem's
+    key path (after ``prefix``) and how many more there are."""
     try:
-        spec = Spec.model_validate(raw)
+        return model.model_validate(raw)
     except ValidationError as exc:
         errors = exc.errors()
         key, problem = _describe(dict(errors[0]))
         if len(errors) > 1:
             problem += f" (and {len(errors) - 1} more problem{'s' * (len(errors) > 2)})"
+        key = f"{prefix}.{key}" if prefix and key else (prefix or key)
         raise SpecError(path, key, problem) from None
+
+
+def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
+    """Validate a spec given as parsed YAML (a mapping); :class:`SpecError` as parse_spec."""
+    if not isinstance(raw, dict):
+        raise SpecError(path, "", "the spec must be a mapping of keys (name, landmarks, ...)")
+    spec = validated(Spec, raw, path)
     spec = _with_urdf(spec, path)
     spec = _with_textures(spec, path)
     _check_margin(spec, path)
