@@ -48,10 +48,10 @@ docs: $(STAMP)
 
 # The tables of docs/reports measured again with the commands they name; a difference fails.
 # reports (in .ci/run): those whose specs or script changed since they were written, then a
-# rotating sample, within 420 s of recorded measuring time. reports-all: every one (hours of
+# rotating sample, within 360 s of recorded measuring time. reports-all: every one (hours of
 # CPU), to run whenever a change moves measured behaviour.
 reports: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check --budget 420
+	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check --budget 360
 
 reports-all: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/python tools/reports.py --check

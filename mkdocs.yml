@@ -31,6 +31,7 @@ nav:
   - Noise: noise.md
   - Arms: arms.md
   - Your own camera and robot: rigs.md
+  - Textured targets: texture.md
   - Python API: api.md
   - Servoing in time: time.md
   - Movement fields: quiver.md

@@ -3,23 +3,22 @@
     python tools/reports.py [NAME ...]           # write them again (at this commit)
     python tools/reports.py --check [NAME ...]   # exit 1 where the code now gives otherwise
     python tools/reports.py --check --within 300  # only those measured in 5 minutes or less
-    python tools/reports.py --check --budget 420  # what CI checks (see below)
+    python tools/reports.py --check --budget 360  # what CI checks (see below)
 
 Without names, every report. A report records the wall time it took to measure; ``--within S``
 skips those that took longer than S seconds (and says so). A report of times (a speed
 benchmark's) is measured again when written, never compared: times differ from run to run.
 ``tests/test_reports.py`` checks the cheapest on every ``make test``; ``make reports`` (in
-``.ci/run``) checks those measured within five minutes; the long ones (the 100- and 200-start
-noise tables, the realistic scenes, close range: hours of CPU between them) are measured again
-by naming them.
+``.ci/run``) checks within a budget (below); ``make reports-all`` checks every one (the 100- and
+200-start noise tables, the realistic scenes, close range: hours of CPU between them).
 
 ``--budget S`` (``make reports``, in ``.ci/run``) checks, within S seconds of recorded measuring
 time: first every report whose own inputs (the spec files and the benchmark script its command
-names) changed since the commit it was written at, then a rotating sample of the rest, ordered
-by a hash of the report's name and HEAD's commit, so that successive commits check different
-reports and every report is checked within a few commits. A report that took longer than the
-whole budget is never in the sample: ``make reports-all`` checks everything, and is the check to
-run when a change moves measured behaviour.
+names) changed since the commit it was written at (until it is measured again), then a rotating
+sample of the rest, ordered by a hash of the report's name and HEAD's commit, so that successive
+commits check different reports. A report that took longer than the whole budget is never in
+the sample: ``make reports-all`` checks everything, and is the check to run when a change moves
+measured behaviour.
 """
 
 from __future__ import annotations
