@@ -55,6 +55,11 @@ def main() -> None:
     ap.add_argument("--times", action="store_true")
     ap.add_argument("--report")
     args = ap.parse_args()
+    head = "| spec | appearance | poses | aligned | median max abs omega error | 90th " \
+           "percentile | largest | within 1e-4 |"
+    if args.times:
+        head += " patch px | warm alignment ms | cold alignment ms |"
+    table = Table(head, "|" + " --- |" * head.count(" |"), timed=args.times)
     spec, _ = load_spec(ROOT / args.spec)
     if args.appearance:
         spec = spec.model_copy(update={"appearance": args.appearance})
@@ -76,11 +81,6 @@ def main() -> None:
         started = time.perf_counter()
         feats.measure(image)  # warm: from the map just found
         warm.append(time.perf_counter() - started)
-    head = "| spec | appearance | poses | aligned | median max abs omega error | 90th " \
-           "percentile | largest | within 1e-4 |"
-    if args.times:
-        head += " patch px | warm alignment ms | cold alignment ms |"
-    table = Table(head, "|" + " --- |" * head.count(" |"), timed=args.times)
     table.seeds.append(str(spec.seed))
     line = (f"| {spec.name} | {spec.appearance} | {len(poses)} | {len(errors)} | "
             f"{np.median(errors):.2g} | {np.percentile(errors, 90):.2g} | {max(errors):.2g} | "

@@ -77,6 +77,9 @@ def main() -> None:
                     help="the rig's samples a pixel, per side")
     ap.add_argument("--report", help="also write the table as a Markdown report (.md)")
     args = ap.parse_args()
+    table = Table("| frames | tracked | lost | median max abs omega error | 90th percentile | "
+                  "largest | frames within 1e-3 |", "|" + " --- |" * 7)
+    table.seeds.append("none")
     rig = make(mount="hand", supersample=args.supersample)
     polygons = world_polygons(rig)
     target_image, labels = rig.target_view()
@@ -108,9 +111,6 @@ def main() -> None:
     rig.close()
     errors = [float(np.abs(m.omega - t).max()) for m, t in zip(data.moves, truths, strict=True)
               if m.omega.size]
-    table = Table("| frames | tracked | lost | median max abs omega error | 90th percentile | "
-                  "largest | frames within 1e-3 |", "|" + " --- |" * 7)
-    table.seeds.append("none")
     table.add(f"| {len(data.moves)} | {data.result['tracked']} | {data.result['lost']} | "
               f"{np.median(errors):.2g} | {np.percentile(errors, 90):.2g} | {max(errors):.2g} | "
               f"{sum(e <= 1e-3 for e in errors)} |")

@@ -33,7 +33,7 @@ from uvs.vision.projective import PERSPECTIVE_GAIN, Homography, normalise, proje
 LEVELS = 3  # pyramid levels (each half the size of the one before)
 MIN_CORRELATION = 0.8  # the aligned patch's correlation with the template, at the finest level
 ITERATIONS = 60  # Gauss-Newton iterations per level at most ...
-EPSILON = 1e-7  # ... or until the warp's update is this small
+EPSILON = 1e-7  # ... or until an iteration gains less correlation than this
 SMOOTHING = 1  # odd Gaussian kernel size ECC smooths with (1: none, the image as it is)
 MIN_PIXELS = 64  # a designation smaller than this cannot be aligned reliably
 EDGE = 2  # px of a designation's rim left out of the alignment
