@@ -40,30 +40,6 @@ ELL_OUTLINE = [(0.0, 0.0), (0.075, 0.0), (0.075, 0.022), (0.024, 0.022), (0.024,
 LIFT = 0.0085  # the landmarks' height above the floor (uvs.rigs.pybullet_arm._place_board)
 
 
-def starts(rig, target: np.ndarray, count: int, half: float, seed: int) -> list[np.ndarray]:
-    """Seeded start configurations (all seven joints) from which both landmarks are seen whole,
-    more than 20 px inside the image."""
-    rng = np.random.default_rng(seed)
-    servoed = list(rig.joint_ids)
-    out: list[np.ndarray] = []
-    while len(out) < count:
-        q = target.copy()
-        q[servoed] += rng.uniform(-half, half, len(servoed))
-        rig._teleport(q)
-        rig.grab()
-        seg = rig._segmentation
-        ok = True
-        for body in rig.bodies[1:]:
-            ys, xs = np.nonzero(seg == body)
-            h, w = seg.shape
-            if len(xs) < 200 or xs.min() < 20 or ys.min() < 20 or xs.max() > w - 21 \
-                    or ys.max() > h - 21:
-                ok = False
-        if ok:
-            out.append(q)
-    return out
-
-
 def uvs_spec(rig, rig_spec, start: np.ndarray) -> dict:
     """The rig's scene as a uvs spec (a mapping): the arm from the same URDF."""
     import pybullet_data
@@ -114,7 +90,7 @@ def main() -> None:
     from uvs.rigs.driver import build_rig
 
     rig = build_rig(spec.rig.driver, spec.rig.options, ROOT)
-    chosen = starts(rig, rig.target_deg, args.starts, args.half_width, spec.seed)
+    chosen = rig.starts(args.starts, spec.seed, args.half_width)
     results: dict[str, list] = {"rig (PyBullet)": [], "uvs simulator": []}
     overhead = []
     for n, q in enumerate(chosen, start=1):

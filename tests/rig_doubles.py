@@ -61,6 +61,14 @@ def make(**options):
     return Double(**options)
 
 
+class NoReset(Double):
+    reset = None  # type: ignore[assignment]
+
+
+def no_reset(**options):
+    return NoReset(**options)
+
+
 def no_grab(**options):
     return NoGrab()
 

@@ -274,3 +274,28 @@ def test_the_pybullet_arm_rig_is_servoed_eye_to_hand_with_its_own_physics(tmp_pa
     assert share < 1.0, result.output
     data = read_log(log)
     assert data.run["rig_truth"] == "true" and data.moves[-1].joints is not None
+
+
+def test_a_rig_that_can_be_reset_is_benched_from_its_starts(tmp_path):
+    path = _spec(tmp_path, str(ROOT / "docs/examples/flat_rig.py") + ":make")
+    spec = yaml.safe_load(path.read_text())
+    spec["bench"] = {"starts": [[0.8, -0.5, -9.0, 4.0, -3.0, 10.0],
+                                [-0.6, 0.4, -8.6, -3.0, 2.0, -6.0]]}
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "bench"
+    result = CliRunner().invoke(main, ["bench", str(path), "--starts", "2", "--methods",
+                                       "broyden", "--out", str(out), "--report",
+                                       str(tmp_path / "r.md")])
+    assert result.exit_code == 0, result.output
+    assert "| broyden | 2 |" in result.output and "converged 2 |" in result.output
+    rows = (out / "results.csv").read_text().splitlines()
+    assert len(rows) == 3 and rows[1].startswith("broyden,0,converged,")
+    assert "| broyden | 2 |" in (tmp_path / "r.md").read_text()
+    refused = CliRunner().invoke(main, ["bench", str(path), "--jobs", "2"])
+    assert refused.exit_code == 2 and "--jobs: a rig bench" in refused.output
+
+
+def test_a_rig_without_reset_is_refused_by_bench(tmp_path):
+    path = _spec(tmp_path, f"{DOUBLES}:no_reset")
+    result = CliRunner().invoke(main, ["bench", str(path), "--starts", "2"])
+    assert result.exit_code == 2 and "rig.reset" in result.output, result.output

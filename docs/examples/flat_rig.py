@@ -22,8 +22,7 @@ class FlatRig:
 
     def __init__(self, start=(0.8, -0.5, -9.0), start_rotation=(4.0, -3.0, 10.0),
                  target=(0.0, 0.0, -8.0), size=(640, 480), focal=600.0):
-        self.cam2world = pose(start, start_rotation)
-        self.target = pose(target, (0.0, 0.0, 0.0))
+        self.cam2world, self.target = pose(start, start_rotation), pose(target, (0, 0, 0))
         self.size, self.focal = size, focal
 
     def grab(self):
@@ -31,6 +30,9 @@ class FlatRig:
 
     def move(self, command):
         self.cam2world = self.cam2world @ pose(command[:3], command[3:])
+
+    def reset(self, start):  # uvs bench: the camera at (x, y, z, rx, ry, rz)
+        self.cam2world = pose(start[:3], start[3:])
 
     def render(self, cam2world, labels=False):
         w, h = self.size
@@ -54,5 +56,4 @@ class FlatRig:
         return {"cam2world": self.target.copy()}
 
 
-def make(**options):
-    return FlatRig(**options)
+make = FlatRig  # the factory that rig.driver names: make(**rig.options)

@@ -573,7 +573,33 @@ def bench(spec: str, starts: int, methods: str, noise: str, moving: bool,
     from uvs.spec.schema import with_appearance
 
     levels = _numbers("--noise", noise, 0.0, 100.0, 20)
-    loaded, _text = _load(spec)
+    loaded, _text = _load(spec, rigs=True)
+    from uvs.spec.rig import RigSpec
+
+    if isinstance(loaded, RigSpec):
+        given = [name for name, on in (("--noise", noise != "0,0.5,1" and levels != (0.0,)),
+                                       ("--moving", moving), ("--appearance", appearance),
+                                       ("--sweep", sweeps), ("--jobs", jobs > 1),
+                                       ("--scheduler", scheduler), ("--logs", logs)) if on]
+        if given:
+            raise BadInput(f"{given[0]}: a rig bench runs the rig's own frames, one run after "
+                           f"the other; it takes --starts, --methods, --out and --report")
+        if methods == "perturbation,calibration,broyden,ibvs":  # the default: the blind ones
+            names = [m for m in names if m != "ibvs"]
+        if "ibvs" in names:
+            raise BadInput("--methods: ibvs is the calibrated baseline, which a rig cannot run "
+                           "(give --methods calibration,perturbation,broyden or fewer)")
+        from uvs.cli.outputs import check_folder as folder
+        from uvs.cli.rig import bench_rig
+
+        if report_path:
+            from uvs.cli.outputs import check_file
+
+            check_file("--report", report_path, [spec], (".md",))
+        bench_rig(loaded, spec, starts, names, folder("--out" if out_dir else "log.dir",
+                  out_dir or Path(loaded.log.dir) / f"bench-{loaded.name}"), report_path,
+                  started)
+        return
     loaded = with_appearance(loaded, appearance, "--appearance")
     if moving and loaded.target_motion is None:
         raise BadInput(f"{spec}: target_motion: --moving needs a target_motion in the spec")

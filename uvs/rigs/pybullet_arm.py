@@ -260,6 +260,32 @@ class PyBulletArm:
             self.pb.resetJointState(self.arm, j, v, 0.0, physicsClientId=self.client)
         self._place_board()
 
+    def starts(self, count: int, seed: int = 0, half_width: float = 6.0) -> list[np.ndarray]:
+        """``count`` seeded start configurations (all seven joints, degrees) for ``uvs bench``:
+        each servoed joint uniform within +-``half_width`` of the target's, redrawn until both
+        landmarks are seen whole, more than 20 px inside the image."""
+        rng = np.random.default_rng(seed)
+        here = np.array(self.all_deg)
+        here[list(self.joint_ids)] = self.joints()
+        out: list[np.ndarray] = []
+        while len(out) < count:
+            q = self.target_deg.copy()
+            q[list(self.joint_ids)] += rng.uniform(-half_width, half_width, len(self.joint_ids))
+            self._teleport(q)
+            self.grab()
+            seg = self._segmentation
+            h, w = seg.shape
+            whole = True
+            for body in self.bodies[1:]:
+                ys, xs = np.nonzero(seg == body)
+                if len(xs) < 200 or xs.min() < 20 or ys.min() < 20 or xs.max() > w - 21 \
+                        or ys.max() > h - 21:
+                    whole = False
+            if whole:
+                out.append(q)
+        self._teleport(here)
+        return out
+
     def target_view(self) -> tuple[np.ndarray, np.ndarray]:
         """The image at the target and its label image (from PyBullet's segmentation)."""
         here = np.array(self.all_deg)

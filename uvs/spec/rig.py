@@ -45,6 +45,14 @@ class RigSection(Strict):
     stale: StaleSpec = StaleSpec()
 
 
+class RigBenchSpec(Strict):
+    """``uvs bench`` of a rig: the starts to ``reset(start)`` to, or none (the rig's own
+    ``starts(count, seed)``)."""
+
+    starts: Annotated[list[Annotated[list[float], Field(min_length=1, max_length=64)]],
+                      Field(min_length=1, max_length=100_000)] | None = None
+
+
 class RigTargetSpec(Strict):
     image: Path_
     # a label image (0 nothing, k landmark k) or one polygon of (x, y) pixels per landmark
@@ -62,6 +70,7 @@ class RigSpec(Strict):
     appearance: Literal["affine", "projective"] = "affine"
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
+    bench: RigBenchSpec = RigBenchSpec()
 
     @model_validator(mode="after")
     def _what_a_rig_runs(self) -> RigSpec:
