@@ -28,7 +28,7 @@ ELL = [[(0.0, 0.0), (0.075, 0.0), (0.075, 0.022), (0.0, 0.022)],
 # (pieces, turn in degrees, offset on the board): turned so that no edge runs along the image
 # rows or columns, where the renderer's unsmoothed edges would move a whole row at once
 LANDMARKS = ((PENTAGON, 17.0, (-0.045, 0.03)), (ELL, -23.0, (0.015, -0.045)))
-BOARD = (0.20, 0.16)  # half extents, m
+BOARD = (0.32, 0.26)  # half extents, m
 HAND_START = (0.0, 50.0, 0.0, -70.0, 0.0, 60.0, 0.0)  # degrees: the camera over the board
 HAND_TARGET = (0.0, 40.0, 0.0, -80.0, 0.0, 60.0, 0.0)
 
