@@ -28,16 +28,13 @@ from pathlib import Path
 import numpy as np
 
 from uvs.bench.published import Table
-from uvs.rigs.pybullet_arm import ELL, LANDMARKS, PENTAGON
+from uvs.rigs.pybullet_arm import LIFT, board_outlines
 from uvs.runs.rig_run import RigRun
 from uvs.runs.run import run_spec
 from uvs.spec.rig import load_rig_spec
 from uvs.spec.schema import spec_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
-ELL_OUTLINE = [(0.0, 0.0), (0.075, 0.0), (0.075, 0.022), (0.024, 0.022), (0.024, 0.060),
-               (0.0, 0.060)]
-LIFT = 0.0085  # the landmarks' height above the floor (uvs.rigs.pybullet_arm._place_board)
 
 
 def uvs_spec(rig, rig_spec, start: np.ndarray) -> dict:
@@ -46,15 +43,10 @@ def uvs_spec(rig, rig_spec, start: np.ndarray) -> dict:
 
     w, h = rig.size
     focal = (h / 2) / np.tan(np.radians(rig.fov / 2))
-    landmarks = []
-    for (pieces, turn, (ox, oy)), outline in zip(LANDMARKS, (PENTAGON[0], ELL_OUTLINE),
-                                                 strict=True):
-        assert pieces in (PENTAGON, ELL)
-        c, s = np.cos(np.radians(turn)), np.sin(np.radians(turn))
-        bx, by, _bz = rig.board2world[:3, 3]
-        verts = [[float(c * x - s * y + ox), float(s * x + c * y + oy)] for x, y in outline]
-        landmarks.append({"vertices": verts, "position": [float(bx), float(by), LIFT],
-                          "rotation": [0, 0, 0]})
+    bx, by, _bz = rig.board2world[:3, 3]
+    landmarks = [{"vertices": [[float(x), float(y)] for x, y in outline],
+                  "position": [float(bx), float(by), LIFT], "rotation": [0, 0, 0]}
+                 for outline in board_outlines()]
     servo = rig_spec.servo.model_dump(mode="json", exclude_defaults=True)
     return {
         "name": f"{rig_spec.name}-uvs", "seed": rig_spec.seed,

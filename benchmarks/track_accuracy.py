@@ -25,27 +25,9 @@ from click.testing import CliRunner
 from uvs.bench.published import Table
 from uvs.cli.commands import main as cli
 from uvs.log import read_log
-from uvs.rigs.pybullet_arm import LANDMARKS, make
+from uvs.rigs.pybullet_arm import make
 from uvs.vision.affine import Affine, invariants
 from uvs.vision.moments import affine_from_moments, polygon_moments
-
-ELL_OUTLINE = [(0.0, 0.0), (0.075, 0.0), (0.075, 0.022), (0.024, 0.022), (0.024, 0.060),
-               (0.0, 0.060)]
-LIFT = 0.0085
-
-
-def world_polygons(rig) -> list[np.ndarray]:
-    """Each landmark's outline in the world (m)."""
-    from uvs.rigs.pybullet_arm import PENTAGON
-
-    out = []
-    for (_pieces, turn, (ox, oy)), outline in zip(LANDMARKS, (PENTAGON[0], ELL_OUTLINE),
-                                                  strict=True):
-        c, s = np.cos(np.radians(turn)), np.sin(np.radians(turn))
-        local = np.array([[c * x - s * y + ox, s * x + c * y + oy, LIFT, 1.0]
-                          for x, y in outline])
-        out.append((rig.board2world @ local.T).T[:, :3])
-    return out
 
 
 def projected(rig, cam2world: np.ndarray, polygons: list[np.ndarray]) -> list[np.ndarray]:
@@ -81,7 +63,7 @@ def main() -> None:
                   "largest | frames within 1e-3 |", "|" + " --- |" * 7)
     table.seeds.append("none")
     rig = make(mount="hand", supersample=args.supersample)
-    polygons = world_polygons(rig)
+    polygons = rig.landmark_outlines()
     target_image, labels = rig.target_view()
     target_px = projected(rig, rig.target_truth()["cam2world"], polygons)
     truths = []

@@ -123,7 +123,7 @@ class Tracker:
 
     def __init__(self, target_image: np.ndarray, masks: Sequence[np.ndarray]):
         from uvs.rigs.contract import grey_of
-        from uvs.vision.extractor import contour_extractor
+        from uvs.vision.extractor import designated_extractor
 
         target = grey_of(target_image, "target_image")
         if not len(masks) or any(np.asarray(m).shape != target.shape for m in masks):
@@ -131,9 +131,7 @@ class Tracker:
         if any(not np.asarray(m).any() for m in masks):
             raise UvsError("masks: a mask marks no pixel")
         self.shape = target.shape
-        h, w = target.shape
-        self._features = contour_extractor(target, len(masks), w, (0, 0, w, h),
-                                           [np.asarray(m, bool) for m in masks])
+        self._features = designated_extractor(target, [np.asarray(m, bool) for m in masks])
 
     def measure(self, image: np.ndarray) -> Measurement:
         from uvs.rigs.contract import grey_of

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any
 
 import click
 import numpy as np
@@ -130,7 +129,7 @@ def track_source(source: str, target: str, landmarks: str, log_path: str | None,
     from uvs.cli.bad_input import BadInput
     from uvs.cli.outputs import check_file
     from uvs.log import RunLog
-    from uvs.rigs.target import read_grey, read_labels
+    from uvs.rigs.target import label_png, read_grey, read_labels
     from uvs.runs.session import Interrupts, drive
     from uvs.runs.track import Track, frames_of, track_metadata
 
@@ -171,7 +170,7 @@ def track_source(source: str, target: str, landmarks: str, log_path: str | None,
             status = "tracked"
             try:
                 log.write_scene([], image, None, job.target_outlines())
-                log.attach("target_labels.png", "image/png", job.labels_png())
+                log.attach("target_labels.png", "image/png", label_png(job.masks))
                 drive(moves, log, interrupts, None)
                 interrupted = interrupts.requested
             except KeyboardInterrupt:
@@ -195,87 +194,23 @@ def track_source(source: str, target: str, landmarks: str, log_path: str | None,
 
 def bench_rig(spec: RigSpec, spec_path: str, count: int, methods: list[str], out: Path,
               report_path: str | None, started: float) -> None:
-    """``uvs bench`` of a rig spec: every method from every start the rig is reset to, one run
-    after the other in this process (a rig is one piece of hardware); a table, results.csv and,
+    """``uvs bench`` of a rig spec (:mod:`uvs.runs.rig_bench`): the table, results.csv and,
     with ``--report``, a report."""
     import csv
     import time
 
     from uvs.bench.published import argv, write_report
-    from uvs.rigs.contract import RigError, RigFault
-    from uvs.rigs.driver import build_rig
-    from uvs.runs.rig_run import RigRun
+    from uvs.runs.rig_bench import bench_table, rig_bench
 
-    rig = build_rig(spec.rig.driver, spec.rig.options, Path("."))
-    if not callable(getattr(rig, "reset", None)):
-        raise RigError("rig.reset: uvs bench resets the rig to each start, and this rig has no "
-                       "reset(start)")
-    if spec.bench.starts is not None:
-        starts = [np.asarray(q, float) for q in spec.bench.starts][:count]
-        if len(starts) < count:
-            raise RigError(f"bench.starts: {len(starts)} starts, --starts asks for {count}")
-    elif callable(getattr(rig, "starts", None)):
-        try:
-            starts = [np.asarray(q, float) for q in rig.starts(count, spec.seed)]
-        except Exception as exc:
-            raise RigError(f"rig.starts() raised {type(exc).__name__}: {exc}") from None
-    else:
-        raise RigError("bench.starts: give the starts to reset the rig to (the rig has no "
-                       "starts(count, seed) of its own)")
-    rows: list[dict[str, Any]] = []
-    try:
-        for method in methods:
-            one = spec.model_copy(update={"servo": spec.servo.model_copy(
-                update={"method": method})})
-            for index, start in enumerate(starts):
-                try:
-                    rig.reset(start)
-                except Exception as exc:
-                    raise RigError(f"rig.reset() raised {type(exc).__name__}: {exc}") from None
-                run = RigRun(one, rig=rig)
-                try:
-                    for _ in run.moves():
-                        pass
-                    result = run.result
-                except RigFault as fault:
-                    result = run.interrupt("rig_error", str(fault))
-                assert result is not None
-                o = result.outcome
-                rows.append({"method": method, "start": index, "status": o.status,
-                             "success": int(bool(np.isfinite(result.position_error))
-                                            and result.success()),
-                             "moves": o.moves, "frames": o.frames,
-                             "path_ratio": result.path_ratio,
-                             "position_error": result.position_error,
-                             "orientation_error": result.orientation_error,
-                             "start_distance": result.start_distance})
-                click.echo(f"{method} start {index}: {o.status}, {o.moves} moves", err=True)
-    finally:
-        if hasattr(rig, "close"):
-            rig.close()
+    rows = rig_bench(spec, count, methods,
+                     lambda row: click.echo(f"{row['method']} start {row['start']}: "
+                                            f"{row['status']}, {row['moves']} moves", err=True))
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "results.csv", "w", newline="", encoding="utf-8") as stream:
         writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    lines = [f"{count} starts through rig {spec.rig.driver}, reset to each; success within 1% "
-             f"of the start-target distance and 1 degree, by the rig's truth.", "",
-             "| method | runs | success | median moves | median frames | median pos. err / "
-             "distance | median ori. err (deg) | statuses |", "|" + " --- |" * 8]
-    for method in methods:
-        mine = [r for r in rows if r["method"] == method]
-        rel = [100 * r["position_error"] / r["start_distance"] for r in mine
-               if r["start_distance"] > 0]
-        statuses: dict[str, int] = {}
-        for r in mine:
-            statuses[r["status"]] = statuses.get(r["status"], 0) + 1
-        lines.append(f"| {method} | {len(mine)} | {100 * np.mean([r['success'] for r in mine]):.0f}"
-                     f"% | {np.median([r['moves'] for r in mine]):.0f} | "
-                     f"{np.median([r['frames'] for r in mine]):.0f} | "
-                     f"{np.median(rel) if rel else float('nan'):.3g}% | "
-                     f"{np.median([r['orientation_error'] for r in mine]):.3g} | "
-                     + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) + " |")
-    body = "\n".join(lines)
+    body = bench_table(spec, count, methods, rows)
     click.echo(body)
     click.echo(f"results: {out / 'results.csv'}")
     if report_path:

@@ -41,7 +41,7 @@ class Guard:
         self.total = np.zeros(len(names))  # commanded displacement from the start, per axis
         self.moves = 0
         self.note = ""  # what the guard did to the last command
-        self.last_image: np.ndarray | None = None  # the last frame, as grabbed
+        self.last_image: np.ndarray | None = None  # the last frame, grey, as measured
         self._previous: bytes | None = None
         self._moved = False
         self.stopped = False
@@ -79,7 +79,7 @@ class Guard:
                            f"times over {self.retries * self.wait:.3g} s: a stale camera, or "
                            f"a rig that does not move")
         self._previous, self._moved = key, False
-        self.last_image = raw if isinstance(raw, np.ndarray) else image
+        self.last_image = image
         return image
 
     def move(self, command: np.ndarray) -> None:

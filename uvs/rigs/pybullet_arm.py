@@ -28,6 +28,22 @@ ELL = [[(0.0, 0.0), (0.075, 0.0), (0.075, 0.022), (0.0, 0.022)],
 # (pieces, turn in degrees, offset on the board): turned so that no edge runs along the image
 # rows or columns, where the renderer's unsmoothed edges would move a whole row at once
 LANDMARKS = ((PENTAGON, 17.0, (-0.045, 0.03)), (ELL, -23.0, (0.015, -0.045)))
+# each landmark's outline before its turn and offset (the pieces' union), for evaluation
+OUTLINES = (PENTAGON[0], [(0.0, 0.0), (0.075, 0.0), (0.075, 0.022), (0.024, 0.022),
+                          (0.024, 0.060), (0.0, 0.060)])
+LIFT = 0.0085  # the landmarks' height above the board's frame (just above its top face)
+
+
+def placed(points, turn: float, offset) -> list[tuple[float, float]]:
+    """Board-plane points turned by ``turn`` degrees, then moved by ``offset``."""
+    cos, sin = np.cos(np.radians(turn)), np.sin(np.radians(turn))
+    return [(cos * x - sin * y + offset[0], sin * x + cos * y + offset[1]) for x, y in points]
+
+
+def board_outlines() -> list[list[tuple[float, float]]]:
+    """Each landmark's outline on the board (m, the board's frame)."""
+    return [placed(outline, turn, offset)
+            for outline, (_pieces, turn, offset) in zip(OUTLINES, LANDMARKS, strict=True)]
 BOARD = (0.32, 0.26)  # half extents, m
 HAND_START = (0.0, 50.0, 0.0, -70.0, 0.0, 60.0, 0.0)  # degrees: the camera over the board
 HAND_TARGET = (0.0, 40.0, 0.0, -80.0, 0.0, 60.0, 0.0)
@@ -114,14 +130,13 @@ class PyBulletArm:
         board = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[*BOARD, 0.004],
                                      rgbaColor=[0.12, 0.12, 0.14, 1], physicsClientId=c)
         bodies = [pb.createMultiBody(0, -1, board, physicsClientId=c)]
-        for pieces, turn, (ox, oy) in LANDMARKS:
+        for pieces, turn, offset in LANDMARKS:
             verts: list[list[float]] = []
             idx: list[int] = []
             normals: list[list[float]] = []
-            cos, sin = np.cos(np.radians(turn)), np.sin(np.radians(turn))
             for piece in pieces:
                 base = len(verts)
-                verts += [[cos * x - sin * y + ox, sin * x + cos * y + oy, 0.0] for x, y in piece]
+                verts += [[x, y, 0.0] for x, y in placed(piece, turn, offset)]
                 normals += [[0.0, 0.0, 1.0]] * len(piece)
                 for i in range(1, len(piece) - 1):
                     idx += [base, base + i, base + i + 1]
@@ -136,7 +151,7 @@ class PyBulletArm:
         pose = self.board2world if self.mount == "hand" else self._flange() @ self._carry
         lift = [0.0, 0.0, 0.004, 0.0]  # the board's top face; the landmarks just above it
         for k, body in enumerate(self.bodies):
-            at = pose @ (np.array([0, 0, 0, 1.0]) + (lift if k == 0 else [0, 0, 0.0085, 0]))
+            at = pose @ (np.array([0, 0, 0, 1.0]) + (lift if k == 0 else [0, 0, LIFT, 0]))
             self.pb.resetBasePositionAndOrientation(body, at[:3].tolist(),
                                                     _quaternion(pose[:3, :3]),
                                                     physicsClientId=self.client)
@@ -248,6 +263,12 @@ class PyBulletArm:
     def servoed(self) -> np.ndarray:
         """The pose uvs evaluates: the camera's (eye-in-hand) or the board's (eye-to-hand)."""
         return self.cam2world() if self.mount == "hand" else self._flange() @ self._carry
+
+    def landmark_outlines(self) -> list[np.ndarray]:
+        """(K, 3) world outline of each landmark where the board lies (eye-in-hand), for
+        evaluation only."""
+        return [(self.board2world @ np.array([[x, y, LIFT, 1.0] for x, y in outline]).T).T[:, :3]
+                for outline in board_outlines()]
 
     def truth(self) -> dict[str, np.ndarray]:
         return {"cam2world": self.servoed()}

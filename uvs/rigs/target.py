@@ -77,6 +77,21 @@ def polygon_masks(polygons: Sequence[Sequence[Sequence[float]]], shape: tuple[in
     return masks_of(labels, key)
 
 
+def label_image(masks: Sequence[np.ndarray]) -> np.ndarray:
+    """Masks as one label image (0 nothing, k landmark k): uint8, uint16 past 255 landmarks."""
+    labels = np.zeros(np.shape(masks[0]), np.uint8 if len(masks) < 256 else np.uint16)
+    for k, mask in enumerate(masks, start=1):
+        labels[np.asarray(mask, bool)] = k
+    return labels
+
+
+def label_png(masks: Sequence[np.ndarray]) -> bytes:
+    """The label image of ``masks`` as PNG bytes (a log's ``target_labels.png``)."""
+    ok, data = cv2.imencode(".png", label_image(masks))
+    assert ok
+    return data.tobytes()
+
+
 def outline_of(mask: np.ndarray) -> np.ndarray:
     """(K, 2) outline of a designation, px (for drawing)."""
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,

@@ -20,8 +20,7 @@ from uvs.rigs.target import outline_of
 from uvs.runs.run import RunResult
 from uvs.servo import Controller
 from uvs.spec.rig import RigSpec, designate
-from uvs.vision.extractor import contour_extractor
-from uvs.vision.texture import TextureFeatures
+from uvs.vision.extractor import designated_extractor
 
 
 class RigRun:
@@ -56,10 +55,8 @@ class RigRun:
                            f"px, the target image (target.image) is "
                            f"{self.target_image.shape[1]} x {self.target_image.shape[0]}")
         self._first: np.ndarray | None = first
-        h, w = first.shape
-        self.features = TextureFeatures(self.target_image, self.masks, w, spec.appearance) \
-            if spec.features == "texture" else \
-            contour_extractor(self.target_image, len(self.masks), w, (0, 0, w, h), self.masks)
+        self.features = designated_extractor(self.target_image, self.masks, spec.features,
+                                             spec.appearance)
         self.layout = FeatureLayout.of(spec.appearance, len(self.masks))
         joints = self.guard.joints if hasattr(self.rig, "joints") else None
         self.controller = Controller(self._measure, self.guard.move, self.actuators, cfg,
@@ -78,22 +75,11 @@ class RigRun:
         return pose
 
     def _measure(self) -> Measurement:
-        image, self._first = (self._first, None) if self._first is not None \
-            else (self.guard.grab(), None)
+        """The first frame (grabbed to check the contract), then a fresh one each call."""
+        image = self._first if self._first is not None else self.guard.grab()
+        self._first = None
         self._last = self.features.measure(image)
         return self._last
-
-    def labels_png(self) -> bytes:
-        """The designations as a label image (PNG), for the log: what --verify tracks with."""
-        import cv2
-
-        labels = np.zeros(self.target_image.shape, np.uint16)
-        for k, mask in enumerate(self.masks, start=1):
-            labels[mask] = k
-        ok, data = cv2.imencode(".png", labels.astype(np.uint8) if len(self.masks) < 256
-                                else labels)
-        assert ok
-        return data.tobytes()
 
     def target_outlines(self) -> list[np.ndarray]:
         return [outline_of(m) for m in self.masks]
@@ -116,15 +102,9 @@ class RigRun:
         joints = None
         if hasattr(self.rig, "joints"):
             joints = self.guard.joints()
-        image = self.guard.last_image
-        grey = image if image is None or image.ndim == 2 else None
-        if grey is None and image is not None:
-            import cv2
-
-            grey = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         outlines = tuple(self.features.outlines()) if self.spec.log.annotations else ()
         return dataclasses.replace(
-            move, cam2world=pose, target2world=self.target2world, image=grey,
+            move, cam2world=pose, target2world=self.target2world, image=self.guard.last_image,
             joints=joints, outlines=outlines, robot_note=self.guard.note,
             fixation=(self._last.fixation_point, self._last.fixation_target)
             if self.spec.servo.fixation and self._last else None)

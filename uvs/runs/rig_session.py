@@ -13,6 +13,7 @@ from uvs import __version__
 from uvs.log import RunLog
 from uvs.records import Move
 from uvs.rigs.contract import RigFault
+from uvs.rigs.target import label_png
 from uvs.runs.rig_run import RigRun
 from uvs.runs.run import RunResult
 from uvs.runs.session import Interrupts, drive, result_metadata
@@ -44,7 +45,7 @@ def logged_rig_run(run: RigRun, spec_text: str, path: Path, command_line: str = 
     result: RunResult | None = None
     try:
         log.write_scene([], run.target_image, None, run.target_outlines())
-        log.attach("target_labels.png", "image/png", run.labels_png())
+        log.attach("target_labels.png", "image/png", label_png(run.masks))
         drive(run.moves(), log, interrupts, on_move)
         result = run.result if run.result is not None else run.interrupt()
     except KeyboardInterrupt:

@@ -11,6 +11,7 @@ from pathlib import Path
 from uvs import __version__
 from uvs.log import RunLog, utc_stamp
 from uvs.records import Move
+from uvs.rigs.target import label_png
 from uvs.robots.arm import Arm
 from uvs.runs.run import Run, RunResult
 from uvs.spec.schema import Spec
@@ -120,12 +121,8 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
         log.write_scene([lm.world_vertices() for lm in scene.landmarks], target_image,
                         scene.target_points if scene.contours is None else None,
                         None if scene.contours is None else scene.contours.target_outlines)
-        if spec.features == "texture":  # what replay --verify aligns with
-            import cv2
-
-            assert isinstance(scene.contours, TextureFeatures)
-            log.attach("target_labels.png", "image/png",
-                       cv2.imencode(".png", scene.contours.labels())[1].tobytes())
+        if isinstance(scene.contours, TextureFeatures):  # what replay --verify aligns with
+            log.attach("target_labels.png", "image/png", label_png(scene.contours.masks))
         drive(run.moves(), log, interrupts, on_move)
         result = run.result if run.result is not None else run.interrupt()
     except KeyboardInterrupt:

@@ -18,7 +18,7 @@ from uvs.layout import FeatureLayout
 from uvs.records import Move
 from uvs.rigs.contract import grey_of
 from uvs.rigs.target import outline_of
-from uvs.vision.extractor import contour_extractor
+from uvs.vision.extractor import designated_extractor
 
 IMAGES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm")
 
@@ -78,8 +78,7 @@ class Track:
 
     def __init__(self, target: np.ndarray, masks: list[np.ndarray]):
         self.target, self.masks = target, masks
-        h, w = target.shape
-        self.features = contour_extractor(target, len(masks), w, (0, 0, w, h), masks)
+        self.features = designated_extractor(target, masks)
         self.layout = FeatureLayout.of("affine", len(masks))
         self.summary = TrackSummary()
 
@@ -109,12 +108,6 @@ class Track:
 
     def target_outlines(self) -> list[np.ndarray]:
         return [outline_of(m) for m in self.masks]
-
-    def labels_png(self) -> bytes:
-        labels = np.zeros(self.target.shape, np.uint8)
-        for k, mask in enumerate(self.masks, start=1):
-            labels[mask] = k
-        return cv2.imencode(".png", labels)[1].tobytes()
 
 
 def track_metadata(source: str, target: str, landmarks: str, command_line: str

@@ -12,7 +12,7 @@ from uvs.runs.run import look_of
 from uvs.spec.file import load_yaml
 from uvs.spec.schema import parse_spec
 from uvs.vision.contours import ContourFeatures
-from uvs.vision.extractor import contour_extractor
+from uvs.vision.extractor import contour_extractor, designated_extractor
 from uvs.vision.projective import appearance_of
 from uvs.vision.texture import TextureFeatures
 from uvs.vision.tracking import TrackedContours
@@ -37,12 +37,13 @@ class Verifier:
         if not data.spec_text:
             self.problem = "the log holds no spec"
             return
-        if data.run.get("rig") is not None:  # a rig run or uvs track
-            self._rig(data)
-            return
         raw = load_yaml(data.spec_text, "spec.yaml")
+        if data.run.get("rig") is not None:  # a rig run or uvs track: the run says its features
+            self._designated(data, data.run.get("features", "contours"),
+                             data.run.get("appearance", "affine"))
+            return
         if isinstance(raw, dict) and raw.get("features") == "texture":
-            self._texture(data, str(raw.get("appearance", "affine")))
+            self._designated(data, "texture", str(raw.get("appearance", "affine")))
             return
         spec = parse_spec(data.spec_text, "spec.yaml")
         self.width = spec.camera.resolution[0]
@@ -69,34 +70,19 @@ class Verifier:
         elif not data.target_points:
             self.problem = "the log holds no target points to recompute from"
 
-    def _rig(self, data: LogData) -> None:
-        """A rig run: tracked from the logged target image and label image, as in the run."""
-        if data.run.get("features") == "texture":
-            self._texture(data, data.run.get("appearance", "affine"))
-            return
-        self.pad, self.appearance, self.contours = 0, "affine", True
-        if data.target_image is None or data.target_labels is None:
-            self.problem = "the rig log holds no target image or label image"
-            return
-        h, w = data.target_image.shape
-        self.width = w
-        masks = masks_of(data.target_labels, "target_labels.png")
-        self.features = contour_extractor(data.target_image, len(masks), w, (0, 0, w, h),
-                                          masks)
-        self.tracked = True
-
-    def _texture(self, data: LogData, appearance: str) -> None:
-        """Textured landmarks: aligned on the logged images from the logged target image and
-        label image, as in the run (the textures themselves are not needed)."""
-        self.pad, self.contours = 0, True
+    def _designated(self, data: LogData, features: str, appearance: str) -> None:
+        """A log that carries its designations (a rig run, ``uvs track``, textured landmarks):
+        measured from the logged target image and label image by the extractor the run used
+        (the textures themselves are not needed)."""
+        self.pad, self.contours, self.tracked = 0, True, True
         self.appearance = "projective" if appearance == "projective" else "affine"
         if data.target_image is None or data.target_labels is None:
             self.problem = "the log holds no target image or label image"
             return
         self.width = data.target_image.shape[1]
-        masks = masks_of(data.target_labels, "target_labels.png")
-        self.features = TextureFeatures(data.target_image, masks, self.width, self.appearance)
-        self.tracked = True
+        self.features = designated_extractor(
+            data.target_image, masks_of(data.target_labels, "target_labels.png"),
+            "texture" if features == "texture" else "contours", self.appearance)
 
     def _canvas(self, image: np.ndarray) -> np.ndarray:
         return np.pad(image, self.pad) if self.pad else image

@@ -1,5 +1,6 @@
-"""The contour extractor of a run, chosen in one place: the plain one for scenes of landmarks on
-black, the tracker for scenes that look like a camera's. The simulated scene and ``uvs replay
+"""The feature extractor of a run, chosen in one place: the plain contour one for scenes of
+landmarks on black, the tracker for scenes that look like a camera's, direct alignment for
+textured landmarks. The simulated scene and ``uvs replay
 --verify`` both build theirs here, so a log is checked by the extractor that measured it."""
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from uvs.vision.contours import ContourFeatures
+from uvs.vision.texture import TextureFeatures
 from uvs.vision.tracking import TrackedContours
 
 
@@ -27,3 +29,15 @@ def contour_extractor(target_image: np.ndarray, count: int, width: int,
         return TrackedContours(target_image, list(designations), width, inset)
     return ContourFeatures(target_image, count, width, inset, bounded=True,
                            appearance=appearance)
+
+
+def designated_extractor(target_image: np.ndarray, masks: Sequence[np.ndarray],
+                         features: str = "contours", appearance: str = "affine"
+                         ) -> TrackedContours | TextureFeatures:
+    """The features of landmarks that ``masks`` designate in a camera-sized ``target_image``
+    (a rig's, ``uvs track``'s, a textured scene's, and ``--verify`` of each): tracked contours
+    (affine), or with ``features: texture`` direct alignment (affine or projective)."""
+    h, w = target_image.shape[:2]
+    if features == "texture":
+        return TextureFeatures(target_image, list(masks), w, appearance)
+    return TrackedContours(target_image, list(masks), w, (0, 0, w, h))

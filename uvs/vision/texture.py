@@ -265,13 +265,6 @@ class TextureFeatures:
     def target_outlines(self) -> list[np.ndarray]:
         return [p.outline for p in self.patches]
 
-    def labels(self) -> np.ndarray:
-        """The designations as a label image (0 nothing, k landmark k): for the log."""
-        out = np.zeros(self.masks[0].shape, np.uint16 if len(self.masks) > 255 else np.uint8)
-        for k, mask in enumerate(self.masks, start=1):
-            out[mask] = k
-        return out
-
     def window(self) -> None:
         return None  # the whole frame is read
 

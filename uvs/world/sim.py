@@ -15,7 +15,7 @@ from uvs.errors import TargetViewError
 from uvs.records import Measurement
 from uvs.vision.affine import fixation_point
 from uvs.vision.contours import ContourFeatures
-from uvs.vision.extractor import contour_extractor
+from uvs.vision.extractor import contour_extractor, designated_extractor
 from uvs.vision.projective import appearance_of
 from uvs.vision.texture import TextureFeatures
 from uvs.vision.tracking import MARGIN_FRACTION, MARGIN_PX, TrackedContours
@@ -105,10 +105,9 @@ class Scene:
                                               marks, appearance)
         elif features == "texture":  # each landmark's pixels at the target designate its patch
             self.target_image = self.target_view(target2world, target_frames, None)
-            self.contours = TextureFeatures(self.target_image,
-                                            texture_designations(self.landmarks, target2world,
-                                                                 self.canvas),
-                                            w, appearance)
+            self.contours = designated_extractor(
+                self.target_image, texture_designations(self.landmarks, target2world,
+                                                        self.canvas), "texture", appearance)
 
     def target_view(self, target2world: np.ndarray, frames: int,
                     look: Look | None) -> np.ndarray:
