@@ -23,6 +23,7 @@ nav:
   - Home: index.md
   - Commands and bad input: commands.md
   - Experiment specs: specs.md
+  - Settings and timings: settings.md
   - Logs and Foxglove: logs.md
   - Servo methods: servo.md
   - Contours: contours.md

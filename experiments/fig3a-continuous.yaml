@@ -25,7 +25,6 @@ servo:
   step_limit: {translation: 1.0, rotation: 10.0}
   tolerance: 1.0e-3
   max_moves: 3000
-  lost_grace: 2
   timing: {mode: continuous, rate: 30, latency: 2, exposure: 0.01}
   latency_compensation: on
 robot:

@@ -40,7 +40,10 @@ def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: 
     YAML file holding one (at its top, or under ``servo:``). ``view``: keep the landmarks in the
     image (``servo.visibility`` unset). :class:`SpecError` names the key."""
     from uvs.spec.file import load_yaml, read_text
-    from uvs.spec.schema import ServoSpec, servo_config_of, validated
+    from types import SimpleNamespace
+
+    from uvs.spec.robot import RobotSpec
+    from uvs.spec.schema import ServoSpec, check_timing, servo_config_of, validated
 
     where = "servo"
     raw: Any = {} if servo is None else servo
@@ -53,6 +56,7 @@ def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: 
     if not isinstance(raw, dict):
         raise SpecError(where, "servo", "a mapping of servo keys (method, step_limit, ...)")
     section = validated(ServoSpec, raw, where, "servo")
+    check_timing(SimpleNamespace(servo=section, robot=RobotSpec(), features="points"), where)
     if appearance not in ("affine", "projective"):
         raise UvsError(f"appearance: affine or projective, got {appearance!r}")
     weighting = section.weighting if section.weighting != "auto" else \

@@ -610,6 +610,7 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
     spec = _with_textures(spec, path)
     _check_margin(spec, path)
     _check_visibility(spec, path)
+    check_timing(spec, path)
     check_appearance(spec, path)
     if spec.scene.background.image is not None:
         import cv2
@@ -623,6 +624,18 @@ def spec_from_mapping(raw: Any, path: str = "<spec>") -> Spec:
             "background": scene.background.model_copy(update={
                 "image": str(target.resolve())})})})
     return spec
+
+
+def check_timing(spec: Any, path: str) -> None:
+    """A setting the spec's timing does not honour is refused (:mod:`uvs.spec.settings`)."""
+    from types import SimpleNamespace
+
+    from uvs.spec.settings import refusal
+
+    defaults = SimpleNamespace(servo=ServoSpec(), robot=RobotSpec(), features="points")
+    wrong = refusal(spec, defaults)
+    if wrong is not None:
+        raise SpecError(path, *wrong)
 
 
 def with_appearance(spec: Spec, appearance: str | None, path: str = "<spec>") -> Spec:
