@@ -191,3 +191,16 @@ def test_the_api_refuses_a_servo_block_alone():
 def test_the_page_is_the_table():
     page = (ROOT / "docs" / "settings.md").read_text()
     assert markdown_table() in page, "python -m uvs.spec.settings prints the page's table"
+
+
+def test_contours_and_textures_keep_their_landmarks_in_view_whatever_the_field_of_view():
+    raw = _raw("fig3a-contours.yaml")
+    assert raw["camera"]["field_of_view"] == "unbounded"
+    assert spec_from_mapping(raw, "c").servo_config().visibility
+    assert not spec_from_mapping(_set(raw, "servo.visibility.enabled", False),
+                                 "c").servo_config().visibility
+    points = _raw("fig3a.yaml")
+    assert not spec_from_mapping(points, "p").servo_config().visibility
+    assert spec_from_mapping(_set(points, "camera.field_of_view", "bounded"),
+                             "p").servo_config().visibility
+    assert not spec_from_mapping(_raw("fig3a-continuous.yaml"), "t").servo_config().visibility

@@ -481,9 +481,14 @@ class Spec(Strict):
 
     @property
     def keeps_in_view(self) -> bool:
-        """The view-keeping step: as the spec says, else on with a bounded field of view."""
+        """The view-keeping step: as the spec says, else on where a landmark can only be
+        measured inside the image (a bounded field of view, contours, texture), and off in
+        continuous timing (which has none, :mod:`uvs.spec.settings`)."""
         enabled = self.servo.visibility.enabled
-        return self.camera.field_of_view == "bounded" if enabled is None else enabled
+        if enabled is not None:
+            return enabled
+        return self.servo.timing.mode == "look_then_move" and (
+            self.camera.field_of_view == "bounded" or self.features != "points")
 
     def warnings(self) -> list[str]:
         """Problems that do not stop a run: affinely symmetric landmarks for contours."""
