@@ -5,7 +5,7 @@ with px, py weighted three times).
 
     python benchmarks/quiver_away.py [--gain 1] [--perturbation-scale 0.1] [--report F.md]
 
-``--gain`` sets px, py's gain (``uvs.vision.projective.PERSPECTIVE_GAIN``) while it measures;
+``--gain`` sets px, py's gain (the spec's ``perspective_gain``, by default 2.5);
 ``--perturbation-scale`` scales the calibration moves, to show whether their size matters.
 """
 
@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from uvs.bench.published import Table
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.runs.quiver import FieldSpec, compute_field
 from uvs.spec.schema import load_spec, with_appearance
-from uvs.vision import projective
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -50,21 +50,15 @@ def cosines(samples, field, depth: int) -> list[tuple[float, ...]]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--gain", type=float, default=projective.PERSPECTIVE_GAIN)
+    ap.add_argument("--gain", type=float, default=PERSPECTIVE_GAIN)
     ap.add_argument("--perturbation-scale", type=float, default=1.0)
     ap.add_argument("--report", help="write the table to this Markdown report as well")
-    args = ap.parse_args()
-    kept = projective.PERSPECTIVE_GAIN
-    projective.PERSPECTIVE_GAIN = args.gain
-    try:  # tools/reports.py runs this script in the process that measures other reports
-        measure(args)
-    finally:
-        projective.PERSPECTIVE_GAIN = kept
+    measure(ap.parse_args())
 
 
 def measure(args: argparse.Namespace) -> None:
     spec, _ = load_spec(ROOT / "experiments/fig6a.yaml")
-    spec = with_appearance(spec, "projective")
+    spec = with_appearance(spec, "projective").model_copy(update={"perspective_gain": args.gain})
     p = spec.servo.perturbation
     spec = spec.model_copy(update={"servo": spec.servo.model_copy(update={
         "perturbation": p.model_copy(update={

@@ -42,7 +42,7 @@ def true_omega(scene, cam2world: np.ndarray, target2world: np.ndarray) -> np.nda
         pixel = pixel / pixel[2, 2]
         hom = Homography(normalise(pixel, patch.centroid, feats.width), patch.centroid,
                          float(feats.width), patch.spread)
-        full = projective_invariants(hom)
+        full = projective_invariants(hom, feats.gain)
         out.append(full if feats.appearance == "projective" else full[:6])
     return np.concatenate(out)
 

@@ -54,10 +54,12 @@ def test_fitted_homography_is_the_plane_homography(rvc3):
         fitted = homography_from_points(uv_t, project(world, cam, intr), intr.width)
         truth = normalise(plane_homography(rvc3, target, cam), uv_t.mean(axis=0), intr.width)
         np.testing.assert_allclose(fitted.matrix, truth, atol=1e-9)
-        om = projective_invariants(fitted)
-        back = homography_from_invariants(om, fitted.centre, intr.width, fitted.spread)
+        om = projective_invariants(fitted, PERSPECTIVE_GAIN)
+        back = homography_from_invariants(om, fitted.centre, intr.width, fitted.spread,
+                                          PERSPECTIVE_GAIN)
         np.testing.assert_allclose(back.matrix, fitted.matrix, atol=1e-12)
-    zero = projective_invariants(homography_from_points(uv_t, uv_t, intr.width))
+    zero = projective_invariants(homography_from_points(uv_t, uv_t, intr.width),
+                                 PERSPECTIVE_GAIN)
     np.testing.assert_allclose(zero, 0, atol=1e-12)
 
 
@@ -74,7 +76,8 @@ def test_first_six_are_the_affine_invariants_to_first_order(rvc3):
     for eps in (0.04, 0.02, 0.01):
         cam = target @ motion(eps * direction[0], eps * direction[1])
         uv = project(world, cam, intr)
-        proj = projective_invariants(homography_from_points(uv_t, uv, intr.width))
+        proj = projective_invariants(homography_from_points(uv_t, uv, intr.width),
+                                     PERSPECTIVE_GAIN)
         aff = invariants(affine_from_points(uv_t, uv), intr.width)
         gaps.append(np.abs(proj[:4] - aff[:4]).max())
         assert np.abs(proj[:4]).max() > 100 * gaps[-1]
@@ -124,9 +127,10 @@ def test_projective_rotation_moves_px_py_and_derivative_matches(rvc3):
         rot[axis] = np.degrees(h)
         cam_p, cam_m = target @ motion(np.zeros(3), rot), target @ motion(np.zeros(3), -rot)
         fd = (projective_invariants(homography_from_points(uv_t, project(world, cam_p, intr),
-                                                           intr.width))
+                                                           intr.width), PERSPECTIVE_GAIN)
               - projective_invariants(homography_from_points(uv_t, project(world, cam_m, intr),
-                                                             intr.width))) / (2 * h)
+                                                             intr.width), PERSPECTIVE_GAIN)
+              ) / (2 * h)
         an = (normalise(plane_homography(rvc3, target, cam_p), centre, intr.width)
               - normalise(plane_homography(rvc3, target, cam_m), centre, intr.width)) / (2 * h)
         spread = homography_from_points(uv_t, uv_t, intr.width).spread
@@ -164,6 +168,38 @@ def test_projective_run_logs_eight_labels_and_verifies(experiments, tmp_path):
     assert len([m for m in data.moves if m.move > 0]) <= 40
     report = verify_log(data)
     assert "largest |omega| difference 0" in report, report
+
+
+def test_the_perspective_gain_travels_with_the_spec_and_the_log(experiments, tmp_path):
+    # px, py scale with the spec's perspective_gain; the log's metadata says it and --verify
+    # measures with it (no module global defines a measurement)
+    from uvs.log import read_log
+    from uvs.runs.run import make_scene
+    from uvs.runs.verify import verify_log
+
+    text = (experiments / "rvc3.yaml").read_text() + "appearance: projective\n"
+    base, _ = load_spec(_write(tmp_path / "a.yaml", text))
+    half, _ = load_spec(_write(tmp_path / "b.yaml", text + "perspective_gain: 1.25\n"))
+    assert half.layout().gain == 1.25 and base.layout().gain == PERSPECTIVE_GAIN
+    start = base.cam2world("start")
+    full = make_scene(base).measure(start).omega
+    part = make_scene(half).measure(start).omega
+    np.testing.assert_allclose(part[:6], full[:6], atol=1e-12)
+    np.testing.assert_allclose(part[6:], full[6:] / 2, rtol=1e-9)
+    log = tmp_path / "b.mcap"
+    out = CliRunner().invoke(main, ["run", str(tmp_path / "b.yaml"), "--log", str(log)])
+    assert out.exit_code == 0, out.output
+    data = read_log(log)
+    assert data.run["perspective_gain"] == "1.25"
+    assert "largest |omega| difference 0" in verify_log(data)
+    out = CliRunner().invoke(main, ["validate", _write(tmp_path / "c.yaml", (
+        experiments / "rvc3.yaml").read_text() + "perspective_gain: 2\n")])
+    assert out.exit_code == 2 and "perspective_gain" in out.output
+
+
+def _write(path, text: str) -> str:
+    path.write_text(text)
+    return str(path)
 
 
 def test_contour_homography_alignment_recovers_a_perspective_warp():

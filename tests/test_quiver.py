@@ -97,9 +97,10 @@ def test_quiver_rejects_the_arm(experiments):
     assert out.exit_code == 2 and "robot.model" in out.output
 
 
-def test_quiver_away_leaves_the_perspective_gain_as_it_found_it(monkeypatch):
-    # tools/reports.py runs benchmark scripts in its own process: a gain left at the script's
-    # --gain made the projective quiver reports measured after it in CI differ (6.3% away)
+def test_quiver_away_measures_at_its_gain_through_the_spec(monkeypatch):
+    # tools/reports.py runs benchmark scripts in its own process: a gain the script once set
+    # in a module global made the projective quiver reports measured after it in CI differ
+    # (6.3% away); the gain is the spec's perspective_gain now, and no global holds one
     import sys
     from pathlib import Path
 
@@ -108,8 +109,8 @@ def test_quiver_away_leaves_the_perspective_gain_as_it_found_it(monkeypatch):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     import quiver_away
 
-    def fail(*_args, **_kwargs):
-        assert projective.PERSPECTIVE_GAIN == 1.0  # the script's gain while it measures
+    def fail(spec, *_args, **_kwargs):
+        assert spec.perspective_gain == 1.0 and spec.layout().gain == 1.0
         raise RuntimeError("no field")
 
     kept = projective.PERSPECTIVE_GAIN
@@ -117,4 +118,4 @@ def test_quiver_away_leaves_the_perspective_gain_as_it_found_it(monkeypatch):
     monkeypatch.setattr(sys, "argv", ["quiver_away.py", "--gain", "1"])
     with pytest.raises(RuntimeError, match="no field"):
         quiver_away.main()
-    assert projective.PERSPECTIVE_GAIN == kept
+    assert projective.PERSPECTIVE_GAIN == kept == 2.5

@@ -12,6 +12,7 @@ import yaml
 from click.testing import CliRunner
 
 from uvs.cli.commands import main
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.log import read_log
 from uvs.vision.projective import Homography, normalise, projective_invariants
 from uvs.vision.texture import TextureFeatures
@@ -37,7 +38,8 @@ def _truth(hom: np.ndarray, mask: np.ndarray, appearance: str) -> np.ndarray:
     ys, xs = np.nonzero(mask)
     c = np.array([xs.mean(), ys.mean()])
     spread = float(np.sqrt(((xs - c[0]) ** 2 + (ys - c[1]) ** 2).mean())) / 640
-    full = projective_invariants(Homography(normalise(hom, c, 640), c, 640.0, spread))
+    full = projective_invariants(Homography(normalise(hom, c, 640), c, 640.0, spread),
+                                 PERSPECTIVE_GAIN)
     return full if appearance == "projective" else full[:6]
 
 

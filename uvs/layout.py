@@ -18,19 +18,25 @@ AFFINE = ("div", "curl", "def1", "def2", "tx", "ty")
 PROJECTIVE = AFFINE + ("px", "py")  # and the homography's perspective row (uvs.projective)
 APPEARANCES = {"affine": AFFINE, "projective": PROJECTIVE}
 FIXATION = ("tx", "ty")  # the landmark centroid's image displacement, over the image width
+# projective appearance: px, py = gain x spread x the homography's perspective row; the default
+# of the spec's ``perspective_gain`` (why 2.5: uvs.vision.projective)
+PERSPECTIVE_GAIN = 2.5
 
 
 @dataclass(frozen=True)
 class FeatureLayout:
-    """``landmarks`` blocks of the parameters ``names``, landmark-major."""
+    """``landmarks`` blocks of the parameters ``names``, landmark-major; ``gain``: the
+    perspective gain that scales px, py (projective appearance)."""
 
     landmarks: int
     names: tuple[str, ...] = AFFINE
+    gain: float = PERSPECTIVE_GAIN
 
     @classmethod
-    def of(cls, appearance: str, landmarks: int) -> FeatureLayout:
+    def of(cls, appearance: str, landmarks: int,
+           gain: float = PERSPECTIVE_GAIN) -> FeatureLayout:
         """The layout of ``landmarks`` landmarks under ``appearance`` (affine | projective)."""
-        return cls(landmarks, APPEARANCES[appearance])
+        return cls(landmarks, APPEARANCES[appearance], gain)
 
     @classmethod
     def affine_for(cls, size: int) -> FeatureLayout:

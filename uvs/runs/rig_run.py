@@ -56,8 +56,8 @@ class RigRun:
                            f"{self.target_image.shape[1]} x {self.target_image.shape[0]}")
         self._first: np.ndarray | None = first
         self.features = designated_extractor(self.target_image, self.masks, spec.features,
-                                             spec.appearance)
-        self.layout = FeatureLayout.of(spec.appearance, len(self.masks))
+                                             spec.appearance, spec.perspective_gain)
+        self.layout = FeatureLayout.of(spec.appearance, len(self.masks), spec.perspective_gain)
         joints = self.guard.joints if hasattr(self.rig, "joints") else None
         self.controller = Controller(self._measure, self.guard.move, self.actuators, cfg,
                                      layout=self.layout, joints=joints)

@@ -23,7 +23,7 @@ def rig_metadata(run: RigRun, command_line: str) -> dict[str, str]:
     spec = run.spec
     return {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
             "method": spec.servo.method, "calibrated": "false", "appearance": spec.appearance,
-            "features": spec.features,
+            "perspective_gain": repr(spec.perspective_gain), "features": spec.features,
             "robot": f"rig {spec.rig.driver}", "rig": spec.rig.driver,
             "rig_truth": "true" if run.truth else "false",
             "dry_run": "true" if run.guard.dry_run else "false",

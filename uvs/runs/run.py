@@ -292,7 +292,8 @@ def make_scene(spec: Spec, pixel_noise: float | None = None, projection: str | N
                  bounded=spec.camera.field_of_view == "bounded", rng=streams.pixel,
                  features=features or spec.features, blur=spec.camera.blur,
                  grey_noise=spec.camera.grey_noise, appearance=spec.appearance,
-                 look=look_of(spec, streams.flicker), target_frames=spec.camera.target_frames)
+                 look=look_of(spec, streams.flicker), target_frames=spec.camera.target_frames,
+                 gain=spec.perspective_gain)
 
 
 def look_of(spec: Spec, flicker_seed: np.random.SeedSequence | None = None) -> Look | None:

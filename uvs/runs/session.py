@@ -103,6 +103,7 @@ def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
             "method": spec.servo.method,
             "calibrated": "true: the CALIBRATED baseline" if spec.servo.method == "ibvs"
             else "false", "appearance": spec.appearance,
+            "perspective_gain": repr(spec.perspective_gain),
             "robot": spec.robot.model,
             "command_line": command_line,
             "wall_clock_start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.log import LogData
 from uvs.records import Move
 from uvs.rigs.target import masks_of
@@ -38,6 +39,8 @@ class Verifier:
             self.problem = "the log holds no spec"
             return
         raw = load_yaml(data.spec_text, "spec.yaml")
+        # projective appearance's px, py gain, as the run measured with (older logs: 2.5)
+        self.gain = float(data.run.get("perspective_gain", PERSPECTIVE_GAIN))
         if data.run.get("rig") is not None:  # a rig run or uvs track: the run says its features
             self._designated(data, data.run.get("features", "contours"),
                              data.run.get("appearance", "affine"))
@@ -65,7 +68,7 @@ class Verifier:
                 look, spec.landmark_objects(), spec.cam2world("target"), canvas)
             self.features = contour_extractor(self._canvas(data.target_image),
                                               len(spec.landmarks), self.width, inset, marks,
-                                              spec.appearance)
+                                              spec.appearance, self.gain)
             self.tracked = marks is not None
         elif not data.target_points:
             self.problem = "the log holds no target points to recompute from"
@@ -82,7 +85,7 @@ class Verifier:
         self.width = data.target_image.shape[1]
         self.features = designated_extractor(
             data.target_image, masks_of(data.target_labels, "target_labels.png"),
-            "texture" if features == "texture" else "contours", self.appearance)
+            "texture" if features == "texture" else "contours", self.appearance, self.gain)
 
     def _canvas(self, image: np.ndarray) -> np.ndarray:
         return np.pad(image, self.pad) if self.pad else image
@@ -101,7 +104,7 @@ class Verifier:
         else:
             if not move.points:
                 return
-            again = np.concatenate([appearance_of(t, p, self.width, self.appearance)
+            again = np.concatenate([appearance_of(t, p, self.width, self.appearance, self.gain)
                                     for t, p in zip(self.data.target_points, move.points,
                                                     strict=True)])
         self.worst = max(self.worst, float(np.abs(again - move.omega).max()))

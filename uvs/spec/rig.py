@@ -14,11 +14,20 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, model_validator
 
 from uvs.errors import SpecError, UvsError
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.rigs.driver import source_path, split
 from uvs.rigs.target import polygon_masks, read_grey, read_labels
 from uvs.servo.config import ServoConfig
 from uvs.spec.file import load_yaml, read_text
-from uvs.spec.schema import LogSpec, ServoSpec, Spec, servo_config_of, spec_from_mapping, validated
+from uvs.spec.schema import (
+    LogSpec,
+    ServoSpec,
+    Spec,
+    check_timing,
+    servo_config_of,
+    spec_from_mapping,
+    validated,
+)
 from uvs.spec.types import Strict
 
 Path_ = Annotated[str, Field(min_length=1, max_length=1024, pattern=r"^[^\x00]*$")]
@@ -68,6 +77,7 @@ class RigSpec(Strict):
     target: RigTargetSpec
     features: Literal["contours", "texture"] = "contours"
     appearance: Literal["affine", "projective"] = "affine"
+    perspective_gain: Annotated[float, Field(gt=0, le=100)] = PERSPECTIVE_GAIN  # as a Spec's
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
     bench: RigBenchSpec = RigBenchSpec()
@@ -78,6 +88,9 @@ class RigSpec(Strict):
         if self.appearance == "projective" and self.features != "texture":
             raise ValueError("appearance: projective through a rig needs features: texture (the "
                              "homography by direct alignment); contours are tracked affine")
+        if self.appearance != "projective" and self.perspective_gain != PERSPECTIVE_GAIN:
+            raise ValueError("perspective_gain: scales projective appearance's px, py: affine "
+                             "appearance has none")
         if s.method == "ibvs":
             raise ValueError("servo.method: ibvs is the calibrated baseline, which needs the "
                              "simulator's depths; a rig runs calibration, perturbation or "
@@ -115,6 +128,7 @@ def rig_spec_from_mapping(raw: Any, path: str, check_target: bool = True) -> Rig
     """Validate a rig spec (parsed YAML); ``target``: check that the target image and its
     designations load (``check_target`` off for ``uvs capture``, which writes them)."""
     spec = validated(RigSpec, raw, path)
+    check_timing(spec, path)
     base = Path(path).parent
     try:
         split(spec.rig.driver)

@@ -23,7 +23,7 @@ from pydantic import BaseModel, Field, ValidationError, field_validator, model_v
 
 from uvs.errors import SpecError
 from uvs.geometry import euler_to_matrix, look_at, transform
-from uvs.layout import FeatureLayout
+from uvs.layout import PERSPECTIVE_GAIN, FeatureLayout
 from uvs.servo.config import ServoConfig
 from uvs.spec.file import load_yaml, read_text
 from uvs.spec.robot import RobotSpec
@@ -396,6 +396,8 @@ class Spec(Strict):
     start: PoseSpec
     features: Literal["points", "contours", "texture"] = "points"
     appearance: Literal["affine", "projective"] = "affine"  # 6 or 8 parameters per landmark
+    # projective: px, py = gain x spread x the homography's perspective row (uvs.vision.projective)
+    perspective_gain: Annotated[float, Field(gt=0, le=100)] = PERSPECTIVE_GAIN
     servo: ServoSpec = ServoSpec()
     log: LogSpec = LogSpec()
     target_motion: TargetMotionSpec | None = None
@@ -460,7 +462,7 @@ class Spec(Strict):
 
     def layout(self) -> FeatureLayout:
         """Where each landmark's appearance parameters sit in omega."""
-        return FeatureLayout.of(self.appearance, len(self.landmarks))
+        return FeatureLayout.of(self.appearance, len(self.landmarks), self.perspective_gain)
 
     def intrinsics(self) -> Intrinsics:
         w, h = self.camera.resolution
@@ -653,7 +655,11 @@ def with_appearance(spec: Spec, appearance: str | None, path: str = "<spec>") ->
 
 
 def check_appearance(spec: Spec, path: str) -> None:
-    """Projective appearance needs four vertices a landmark, and no scene with contours."""
+    """Projective appearance needs four vertices a landmark, and no scene with contours; a
+    perspective gain is projective appearance's."""
+    if spec.appearance != "projective" and spec.perspective_gain != PERSPECTIVE_GAIN:
+        raise SpecError(path, "perspective_gain", "scales projective appearance's px, py: "
+                        "affine appearance has none (remove it, or appearance: projective)")
     if spec.appearance != "projective" or spec.features == "texture":
         return
     if spec.scene.active and spec.features == "contours":

@@ -15,6 +15,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from uvs.errors import TargetViewError
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
 from uvs.vision.align import TargetRegion
@@ -194,9 +195,9 @@ class ContourFeatures:
 
     def __init__(self, target_image: np.ndarray, count: int, width: int,
                  inset: tuple[int, int, int, int] | None = None, bounded: bool = True,
-                 appearance: str = "affine"):
+                 appearance: str = "affine", gain: float = PERSPECTIVE_GAIN):
         self.count, self.width, self.inset, self.bounded = count, width, inset, bounded
-        self.appearance = appearance
+        self.appearance, self.gain = appearance, gain
         regions = extract_regions(target_image, count, inset)
         if len(regions) < count:
             raise TargetViewError(f"the target image shows {len(regions)} landmark region(s), "
@@ -244,7 +245,7 @@ class ContourFeatures:
             spread = float(np.sqrt((t.moments.mu[2, 0] + t.moments.mu[0, 2])
                                    / t.moments.area)) / self.width
             omega.append(projective_invariants(Homography(
-                normalise(fit.matrix, ct, self.width), ct, self.width, spread)))
+                normalise(fit.matrix, ct, self.width), ct, self.width, spread), self.gain))
         self.previous = current
         point = fixation_point([c.moments.centroid for c in current]) - self.offset
         target = fixation_point([t.moments.centroid for t in self.target]) - self.offset

@@ -13,14 +13,15 @@ affine ``H`` exactly today's omega; near the target div, curl, def1, def2 agree 
 order, while tx, ty, the image of the target centroid rather than the mean of the current
 vertices, agree to first order), and ``(px, py) = g s p``: the perspective row in
 width-normalised coordinates times the landmark's spread ``s`` (the RMS distance of its target
-view from its centroid, over the image width) and a gain ``g`` (``PERSPECTIVE_GAIN``).
+view from its centroid, over the image width) and a gain ``g`` (the spec's ``perspective_gain``,
+by default ``PERSPECTIVE_GAIN``, carried by the feature layout and the log's metadata).
 
 Why ``s p`` and not ``p``: ``p . x`` is the relative change of scale across the landmark, so
 ``s p`` is dimensionless like div and def, and pixel noise disturbs it as much as it disturbs
 them (``p`` alone carries ``1 / s`` times more noise: with it, broyden at 0.5 px succeeded in
 66% / 20% of fig3a / fig3b starts; with ``s p``, 100% / 100%).
 
-Why ``PERSPECTIVE_GAIN`` times that: near a landmark's weak-perspective mirror viewpoint the six
+Why a gain of 2.5 times that: near a landmark's weak-perspective mirror viewpoint the six
 affine parameters are nearly met by a move towards the mirror, and only ``px, py`` tell the two
 apart. At unit gain they are small beside the others (|px, py| 0.12-0.15 against |omega|
 0.47-1.31 at the fig6a positions of z = -5 that pointed away) and the least-squares step
@@ -37,9 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.vision.affine import Affine, affine_from_invariants, affine_from_points, invariants
-
-PERSPECTIVE_GAIN = 2.5  # px, py = gain x spread x the perspective row (see above)
 
 
 @dataclass(frozen=True)
@@ -94,30 +94,30 @@ def homography_from_points(target: np.ndarray, current: np.ndarray,
     return Homography(h, centre, width, float(np.sqrt((x ** 2).sum(axis=1).mean())))
 
 
-def projective_invariants(hom: Homography) -> np.ndarray:
-    """(8,) ``div, curl, def1, def2, tx, ty, px, py`` of a homography."""
+def projective_invariants(hom: Homography, gain: float) -> np.ndarray:
+    """(8,) ``div, curl, def1, def2, tx, ty, px, py`` of a homography, px, py at ``gain``."""
     h = hom.matrix
     a, t, p = h[:2, :2], h[:2, 2], h[2, :2]
     m = a - np.outer(t, p)
     return np.concatenate([invariants(Affine(m, t * hom.width), hom.width),
-                           PERSPECTIVE_GAIN * hom.spread * p])
+                           gain * hom.spread * p])
 
 
 def homography_from_invariants(omega: np.ndarray, centre: np.ndarray, width: float,
-                               spread: float) -> Homography:
+                               spread: float, gain: float) -> Homography:
     """Inverse of :func:`projective_invariants`."""
     omega = np.asarray(omega, float)
     aff = affine_from_invariants(omega[:6], width)
-    t, p = aff.translation / width, omega[6:8] / (PERSPECTIVE_GAIN * spread)
+    t, p = aff.translation / width, omega[6:8] / (gain * spread)
     a = aff.matrix + np.outer(t, p)
     return Homography(np.block([[a, t[:, None]], [p[None, :], np.ones((1, 1))]]),
                       np.asarray(centre, float), width, spread)
 
 
 def appearance_of(target: np.ndarray, current: np.ndarray, width: float,
-                  appearance: str = "affine") -> np.ndarray:
+                  appearance: str = "affine", gain: float = PERSPECTIVE_GAIN) -> np.ndarray:
     """One landmark's omega block from matched points: the 6 affine invariants, or the 8
-    projective parameters of the fitted homography."""
+    projective parameters of the fitted homography (px, py at ``gain``)."""
     if appearance == "projective":
-        return projective_invariants(homography_from_points(target, current, width))
+        return projective_invariants(homography_from_points(target, current, width), gain)
     return invariants(affine_from_points(target, current), width)

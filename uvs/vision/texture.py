@@ -26,9 +26,10 @@ import cv2
 import numpy as np
 
 from uvs.errors import TargetViewError
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.records import Measurement
 from uvs.vision.affine import Affine, fixation_point, invariants
-from uvs.vision.projective import PERSPECTIVE_GAIN, Homography, normalise, projective_invariants
+from uvs.vision.projective import Homography, normalise, projective_invariants
 
 LEVELS = 3  # pyramid levels (each half the size of the one before)
 MIN_CORRELATION = 0.8  # the aligned patch's correlation with the template, at the finest level
@@ -104,13 +105,14 @@ class TextureFeatures:
 
     ``masks`` designate each landmark in ``target_image`` (grey uint8); ``width`` is the image
     width omega's translations are measured in; ``appearance`` affine (6 parameters) or
-    projective (8: the homography). The warp found on a frame starts the next.
+    projective (8: the homography, px, py at ``gain``). The warp found on a frame starts the
+    next.
     """
 
     def __init__(self, target_image: np.ndarray, masks: list[np.ndarray], width: int,
                  appearance: str = "affine", min_correlation: float = MIN_CORRELATION,
-                 levels: int = LEVELS):
-        self.width, self.appearance = width, appearance
+                 levels: int = LEVELS, gain: float = PERSPECTIVE_GAIN):
+        self.width, self.appearance, self.gain = width, appearance, gain
         self.min_correlation, self.levels = min_correlation, levels
         self.masks = [np.asarray(m, bool) for m in masks]
         self.patches = [_patch(target_image, m, width, i) for i, m in enumerate(self.masks)]
@@ -252,7 +254,7 @@ class TextureFeatures:
         if self.appearance == "projective":
             hom = Homography(normalise(pixel, p.centroid, self.width), p.centroid,
                              float(self.width), p.spread)
-            return projective_invariants(hom)
+            return projective_invariants(hom, self.gain)
         a = pixel[:2, :2]
         translation = a @ p.centroid + pixel[:2, 2] - p.centroid
         return invariants(Affine(a, translation), self.width)
@@ -301,4 +303,4 @@ def _apply(h: np.ndarray, points: np.ndarray) -> np.ndarray:
     return pts[:, :2] / pts[:, 2:]
 
 
-__all__ = ["MIN_CORRELATION", "PERSPECTIVE_GAIN", "TextureFeatures"]
+__all__ = ["MIN_CORRELATION", "TextureFeatures"]

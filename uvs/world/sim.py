@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 
 from uvs.errors import TargetViewError
+from uvs.layout import PERSPECTIVE_GAIN
 from uvs.records import Measurement
 from uvs.vision.affine import fixation_point
 from uvs.vision.contours import ContourFeatures
@@ -73,14 +74,14 @@ class Scene:
                  rng: np.random.Generator | np.random.SeedSequence | int | None = None,
                  features: str = "points", blur: float = 0.0, grey_noise: float = 0.0,
                  appearance: str = "affine", look: Look | None = None,
-                 target_frames: int = 1):
+                 target_frames: int = 1, gain: float = PERSPECTIVE_GAIN):
         self.landmarks = list(landmarks)
         self.intrinsics = intrinsics
         self.pixel_noise = pixel_noise
         self.bounded = bounded
         self.rng = np.random.default_rng(rng)
         self.features, self.blur, self.grey_noise = features, blur, grey_noise
-        self.appearance = appearance
+        self.appearance, self.gain = appearance, gain  # gain: projective's px, py
         target_points = self.image_points(target2world, noise=False)
         if target_points is None:
             raise TargetViewError("a landmark is not visible from the target pose")
@@ -102,12 +103,13 @@ class Scene:
             marks = None if self.camera is None else \
                 self.camera.designations(self.landmarks, target2world, self.canvas)
             self.contours = contour_extractor(self.target_image, len(self.landmarks), w, inset,
-                                              marks, appearance)
+                                              marks, appearance, gain)
         elif features == "texture":  # each landmark's pixels at the target designate its patch
             self.target_image = self.target_view(target2world, target_frames, None)
             self.contours = designated_extractor(
                 self.target_image, texture_designations(self.landmarks, target2world,
-                                                        self.canvas), "texture", appearance)
+                                                        self.canvas), "texture", appearance,
+                gain)
 
     def target_view(self, target2world: np.ndarray, frames: int,
                     look: Look | None) -> np.ndarray:
@@ -213,7 +215,7 @@ class Scene:
                 if not in_image(p, self.intrinsics):
                     return Measurement(np.zeros(0), ok=False,
                                        reason=f"landmark {i} is partly outside the image")
-        omega = np.concatenate([appearance_of(t, p, w, self.appearance)
+        omega = np.concatenate([appearance_of(t, p, w, self.appearance, self.gain)
                                 for t, p in zip(self.target_points, pts, strict=True)])
         point = fixation_point([p.mean(axis=0) for p in pts])
         return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,
