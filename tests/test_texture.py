@@ -126,3 +126,26 @@ def test_bad_textures_exit_2_naming_the_key(tmp_path, changes, words):
     path = _spec(tmp_path, **changes)
     result = CliRunner().invoke(main, ["validate", str(path)])
     assert result.exit_code == 2 and words in result.output, result.output
+
+
+def test_a_drifting_exposure_brightens_the_poster_and_the_servo_holds(tmp_path):
+    # scene.exposure with textured landmarks: each frame's grey levels scaled by the gain
+    # (1 + drift x moves / 100, and the flicker); correlation is blind to it
+    from uvs.runs.run import Run
+    from uvs.spec.schema import load_spec
+
+    spec, _ = load_spec(_spec(tmp_path, scene={"exposure": {"drift": 1.0}}))
+    run = Run(spec, render=False)
+    scene, pose = run.scene, spec.cam2world("target")
+    mask = scene.contours.masks[0]
+    first = scene.camera_image(pose)[mask].mean()
+    for _ in range(30):
+        scene.tick()
+    later = scene.camera_image(pose)[mask].mean()
+    assert later == pytest.approx(1.3 * first, rel=0.02)
+    result = CliRunner().invoke(main, ["run", str(_spec(tmp_path, scene={
+        "exposure": {"drift": -0.9, "flicker": 0.05}})), "--no-log"])
+    assert result.exit_code == 0 and "status: converged" in result.output, result.output
+    refused = CliRunner().invoke(main, ["validate", str(_spec(tmp_path, scene={
+        "background": {"level": 80}}))])
+    assert refused.exit_code == 2 and "scene" in refused.output, refused.output

@@ -89,7 +89,7 @@ class Frames:
         copy it to keep it."""
         clean = self.clean(cam2world)
         gain = self.gain()
-        if clean.exact and self.grey_noise <= 0:
+        if clean.exact and self.grey_noise <= 0 and gain == 1.0:
             self._pending = None
             return clean.image  # shared: a frame is never written to
         read = clean.region if window is None else intersect(window, clean.region)
@@ -173,5 +173,5 @@ class Frames:
             level.fill(0.0)
         # src times the gain plus the noise, rounded to the nearest (half to even) and
         # saturated to mono8, in one pass
-        cv2.addWeighted(src, 1.0 if clean.exact else gain, level, 1.0, 0.0,
+        cv2.addWeighted(src, gain, level, 1.0, 0.0,
                         dst=out[y0:y1, x0:x1], dtype=cv2.CV_8U)

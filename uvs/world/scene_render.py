@@ -46,6 +46,28 @@ class Look:
     flicker_seed: np.random.SeedSequence | None = None
 
 
+class Exposure:
+    """A camera's exposure gain: ``drift`` per 100 robot moves, and a ``flicker`` (std of a
+    per-frame factor) drawn every frame from its own stream."""
+
+    def __init__(self, look: Look):
+        self.drift, self.flicker = look.drift, look.flicker
+        self.rng = np.random.default_rng([look.seed, 0xF1C] if look.flicker_seed is None
+                                         else look.flicker_seed)
+        self.moves = 0  # robot moves so far: the exposure drifts with them
+
+    def tick(self) -> None:
+        """The robot made a move."""
+        self.moves += 1
+
+    def gain(self) -> float:
+        """This frame's exposure gain: drift per 100 moves, flicker drawn every frame."""
+        g = 1.0 + self.drift * self.moves / 100.0
+        if self.flicker:
+            g *= 1.0 + self.flicker * float(self.rng.standard_normal())
+        return max(g, 0.0)
+
+
 class Camera:
     """Renders frames of a :class:`Look`: the backdrop and distractors are made once."""
 
@@ -57,20 +79,15 @@ class Camera:
                                       look.scale, look.image, rng) \
             if (look.level or look.contrast or look.image) else None
         self.distractors = make_distractors(landmarks, look.distractors, rng)
-        self.exposure = np.random.default_rng([look.seed, 0xF1C] if look.flicker_seed is None
-                                              else look.flicker_seed)
-        self.moves = 0  # robot moves so far: the exposure drifts with them
+        self.exposure = Exposure(look)
 
     def tick(self) -> None:
         """The robot made a move."""
-        self.moves += 1
+        self.exposure.tick()
 
     def gain(self) -> float:
-        """This frame's exposure gain: drift per 100 moves, flicker drawn every frame."""
-        g = 1.0 + self.look.drift * self.moves / 100.0
-        if self.look.flicker:
-            g *= 1.0 + self.look.flicker * float(self.exposure.standard_normal())
-        return max(g, 0.0)
+        """This frame's exposure gain (:class:`Exposure`)."""
+        return self.exposure.gain()
 
     def frame(self, landmarks: Sequence[Landmark], cam2world: np.ndarray, intr: Intrinsics,
               jitter: float = 0.0, rng: np.random.Generator | None = None,

@@ -24,7 +24,7 @@ from uvs.world.camera import Intrinsics, in_front, in_image, project
 from uvs.world.frames import Box, Clean, Frames
 from uvs.world.landmarks import Landmark
 from uvs.world.render import coverage, degrade, image_polygon, render, render_view
-from uvs.world.scene_render import Camera, Look
+from uvs.world.scene_render import Camera, Exposure, Look
 
 # a scene is composed this far around a landmark, in its image size, and at least REACH_PX:
 # the tracker's window, and a margin for the blur
@@ -92,8 +92,11 @@ class Scene:
         self.pad, self.canvas = canvas_of(intrinsics, bounded, features)
         self.camera = Camera(look, self.landmarks, target2world, self.canvas) \
             if look is not None and features == "contours" else None
+        # textured landmarks in a plain scene: only the exposure changes (scene.exposure)
+        self.exposure = self.camera.exposure if self.camera is not None else \
+            Exposure(look) if look is not None and features == "texture" else None
         self.frames = Frames((self.canvas.height, self.canvas.width), self._clean, self._key,
-                             self.camera.gain if self.camera is not None else lambda: 1.0,
+                             self.exposure.gain if self.exposure is not None else lambda: 1.0,
                              grey_noise, pixel_noise, self.rng, self.rng.spawn(1)[0])
         self._last_image: np.ndarray | None = None
         if features == "contours":
@@ -105,7 +108,7 @@ class Scene:
             self.contours = contour_extractor(self.target_image, len(self.landmarks), w, inset,
                                               marks, appearance, gain)
         elif features == "texture":  # each landmark's pixels at the target designate its patch
-            self.target_image = self.target_view(target2world, target_frames, None)
+            self.target_image = self.target_view(target2world, target_frames, look)
             self.contours = designated_extractor(
                 self.target_image, texture_designations(self.landmarks, target2world,
                                                         self.canvas), "texture", appearance,
@@ -225,8 +228,8 @@ class Scene:
 
     def tick(self) -> None:
         """The robot made a move (the exposure of a scene drifts with moves)."""
-        if self.camera is not None:
-            self.camera.tick()
+        if self.exposure is not None:
+            self.exposure.tick()
 
     def move_landmarks(self, motion: np.ndarray) -> None:
         """Apply a rigid world motion (4, 4) to every landmark (moving targets)."""
