@@ -63,6 +63,23 @@ def test_bench_identical_with_every_executor(experiments):
     assert s["success"] == 1.0
 
 
+def test_batches_keep_job_order_and_send_each_spec_once(experiments):
+    from uvs.bench.executors import batches, run_batch
+
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    work = make_jobs(spec, ["broyden", "calibration"], [0.0, 0.5], 3)  # 12 jobs, one spec
+    for count in (1, 5, 12, 50):
+        parts = batches(work, count)
+        assert len(parts) <= count
+        assert all(len(b.specs) == 1 and not any(j.spec_json for _, j in b.jobs)
+                   for b in parts)
+        assert [(j.method, j.noise, j.start) for b in parts for _, j in b.jobs] == \
+            [(j.method, j.noise, j.start) for j in work]
+    few = batches(work[:4], 2)
+    assert list(map(repr, [t for b in few for t in run_batch(b)])) == \
+        list(map(repr, [run_job(j) for j in work[:4]]))
+
+
 def test_moving_target_tracking_stays_bounded(experiments, tmp_path):
     spec, _ = load_spec(experiments / "fig3a-moving.yaml")
     slow = make_jobs(spec, ["broyden"], [0.0], 2, moving=True)

@@ -39,9 +39,9 @@ def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: 
     """The controller's settings from a ``servo:`` block alone: a mapping (as the YAML's), or a
     YAML file holding one (at its top, or under ``servo:``). ``view``: keep the landmarks in the
     image (``servo.visibility`` unset). :class:`SpecError` names the key."""
-    from uvs.spec.file import load_yaml, read_text
     from types import SimpleNamespace
 
+    from uvs.spec.file import load_yaml, read_text
     from uvs.spec.robot import RobotSpec
     from uvs.spec.schema import ServoSpec, check_timing, servo_config_of, validated
 

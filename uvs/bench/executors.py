@@ -6,6 +6,7 @@ them; they come back in job order.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
@@ -14,6 +15,7 @@ from uvs.errors import UvsError
 from uvs.runs.workers import quiet_worker
 
 CONNECT_TIMEOUT = 3  # seconds to reach a Dask scheduler before giving up
+TASKS_PER_WORKER = 8  # Dask: batches per worker thread (a task per job cost 40% of a node)
 
 
 def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,
@@ -58,14 +60,42 @@ def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> l
         raise UvsError(f"--scheduler {scheduler}: cannot reach the Dask scheduler within "
                        f"{CONNECT_TIMEOUT} s ({type(exc).__name__}: {exc})") from None
     try:
-        futures = client.map(run_job, list(work), pure=False)
+        threads = max(1, sum(client.nthreads().values()))
+        parts = batches(work, threads * TASKS_PER_WORKER)
+        futures = client.map(run_batch, parts, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
-        out: list[Trial | None] = [None] * len(futures)
+        out: list[list[Trial]] = [[] for _ in futures]
         for future in as_completed(futures):
             out[index[future.key]] = future.result()
-            tick(1)
-        return [t for t in out if t is not None]
+            tick(len(out[index[future.key]]))
+        return [t for part in out for t in part]
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+@dataclasses.dataclass(frozen=True)
+class Batch:
+    """Consecutive jobs sent as one task: each distinct spec once, the jobs without it."""
+
+    specs: tuple[str, ...]
+    jobs: tuple[tuple[int, Job], ...]  # (index into specs, the job with spec_json "")
+
+
+def batches(work: Sequence[Job], count: int) -> list[Batch]:
+    """``work`` in at most ``count`` batches of consecutive jobs, in job order."""
+    size = max(1, -(-len(work) // max(1, count)))
+    out = []
+    for i in range(0, len(work), size):
+        specs: dict[str, int] = {}
+        jobs = tuple((specs.setdefault(j.spec_json, len(specs)),
+                      dataclasses.replace(j, spec_json="")) for j in work[i:i + size])
+        out.append(Batch(tuple(specs), jobs))
+    return out
+
+
+def run_batch(batch: Batch) -> list[Trial]:
+    """Run a batch's jobs in order (a Dask task)."""
+    return [run_job(dataclasses.replace(job, spec_json=batch.specs[k]))
+            for k, job in batch.jobs]

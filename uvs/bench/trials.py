@@ -7,6 +7,7 @@ any executor (a loop, local processes, a Dask cluster) gives identical results.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
@@ -234,7 +235,7 @@ def trial(spec: Spec, method: str, index: int, start: np.ndarray, noise: float =
 
 def run_job(job: Job) -> Trial:
     """Run one bench job (any executor calls this)."""
-    spec = Spec.model_validate_json(job.spec_json)
+    spec = _spec_of(job.spec_json)
     start = np.array(job.start2world)
     joints = np.array(job.start_joints) if job.start_joints else None  # an arm's start
     if job.moving:
@@ -264,6 +265,13 @@ def run_job(job: Job) -> Trial:
                  target_fill=target_fill(spec) if job.sweep else float("nan"),
                  seconds=float("nan") if result.outcome.seconds is None
                  else result.outcome.seconds)
+
+
+@functools.lru_cache(maxsize=16)
+def _spec_of(spec_json: str) -> Spec:
+    """A job's spec, parsed once per process (a bench's jobs share a few specs; parsing one
+    took 1 ms of a 9 ms fig3a trial). Runs take it as read-only and copy what they change."""
+    return Spec.model_validate_json(spec_json)
 
 
 def target_fill(spec: Spec) -> float:
