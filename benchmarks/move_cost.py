@@ -34,9 +34,33 @@ from uvs.spec.schema import load_spec
 ROOT = Path(__file__).resolve().parents[1]
 
 
+class Stopwatch:
+    """Wraps a callable and adds up the seconds spent in it."""
+
+    def __init__(self, fn):
+        self.fn, self.seconds = fn, 0.0
+
+    def __call__(self, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+
 def once(spec, text, method: str, live=None, annotate: bool = True) -> dict[str, float]:
+    """One logged run's stages a move: ``frame_ms`` (the simulator's image that contours are
+    measured on: render and noise), ``features_ms`` (omega from it, or from the points),
+    ``world_ms`` (the simulated robot's motion), ``log_ms`` (the image logged with points, the
+    outlines and the MCAP write), and ``controller_ms``, the rest: the controller's own
+    decision (estimation, step, stopping rules, records)."""
     spec = with_method(spec, method)
     run = Run(spec, render=False)
+    scene = run.scene
+    measure = scene.measure
+    frame = scene.frames.frame = Stopwatch(scene.frames.frame)
+    scene.measure = Stopwatch(measure)
+    world = run.robot.actuate = Stopwatch(run.robot.actuate)
     t_render = t_log = 0.0
     moves = 0
     with tempfile.TemporaryDirectory() as tmp:
@@ -62,7 +86,13 @@ def once(spec, text, method: str, live=None, annotate: bool = True) -> dict[str,
         total = time.perf_counter() - start
         size = (Path(tmp) / "x.mcap").stat().st_size
     rest = total - t_render - t_log
+    t_measure = scene.measure.seconds
+    controller = rest - t_measure - world.seconds
     return {"moves": moves, "render_ms": 1e3 * t_render / moves, "log_ms": 1e3 * t_log / moves,
+            "frame_ms": 1e3 * frame.seconds / moves,
+            "features_ms": 1e3 * (t_measure - frame.seconds) / moves,
+            "world_ms": 1e3 * world.seconds / moves, "controller_ms": 1e3 * controller / moves,
+            "total_ms": 1e3 * total / moves,
             "servo_ms": 1e3 * rest / moves, "log_share": t_log / (total + 1e-12),
             "moves_per_s": moves / (total + 1e-12),
             "bytes_per_move": size / moves}

@@ -8,7 +8,8 @@ never compared, since times differ from one run and machine to the next.
 Rows: ``frame_profile.timed_run`` over the whole fig3a-realistic run (each frame's render +
 track, no profiler); ``uvs run SPEC --no-log`` as a child process, start-up included;
 ``move_cost.once`` (render, features, servo and the MCAP log) for each method, the range over
-the methods of their medians.
+the methods of their medians, and each method's move split into its stages (the simulator's
+frame, the features, the controller's own decision, the simulated robot, the log; medians).
 """
 
 from __future__ import annotations
@@ -55,12 +56,17 @@ def process_seconds(spec: str, repeats: int) -> float:
     return statistics.median(walls)
 
 
-def moves_per_second(spec_path: str, repeats: int) -> tuple[float, float]:
-    """The range over the methods of each one's median logged moves a second."""
+STAGES = ("frame_ms", "features_ms", "controller_ms", "world_ms", "log_ms")
+
+
+def logged_moves(spec_path: str, repeats: int) -> dict[str, dict[str, float]]:
+    """Per method, the median over ``repeats`` runs of each of ``move_cost.once``'s figures."""
     spec, text = load_spec(ROOT / spec_path)
-    rates = [statistics.median(once(spec, text, m)["moves_per_s"] for _ in range(repeats))
-             for m in METHODS]
-    return min(rates), max(rates)
+    out = {}
+    for m in METHODS:
+        rows = [once(spec, text, m) for _ in range(repeats)]
+        out[m] = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+    return out
 
 
 def main() -> None:
@@ -76,11 +82,19 @@ def main() -> None:
     for spec in ("experiments/fig3a-realistic.yaml", "experiments/fig4-realistic.yaml"):
         table.add(f"| `uvs run {spec} --no-log`, whole process | "
                   f"{process_seconds(spec, r):.2f} s |")
+    split = []
     for label, spec in (("contours", "experiments/fig3a-contours.yaml"),
                         ("points", "experiments/fig3a.yaml")):
-        low, high = moves_per_second(spec, r)
+        per = logged_moves(spec, r)
+        rates = [v["moves_per_s"] for v in per.values()]
         table.add(f"| {label}, logging on (`{spec}`, {', '.join(METHODS)}) | "
-                  f"{low:.0f}-{high:.0f} moves/s |")
+                  f"{min(rates):.0f}-{max(rates):.0f} moves/s |")
+        for m, v in per.items():
+            split.append(f"| {label}, {m}: frame / features / controller / robot / log, "
+                         f"ms a move | " + " / ".join(f"{v[k]:.3f}" for k in STAGES)
+                         + f" (of {v['total_ms']:.3f}; log {100 * v['log_share']:.0f}%) |")
+    for line in split:
+        table.add(line)
     table.seeds.append(", ".join(sorted({str(load_spec(ROOT / s)[0].seed) for s in (
         "experiments/fig3a-realistic.yaml", "experiments/fig4-realistic.yaml",
         "experiments/fig3a-contours.yaml", "experiments/fig3a.yaml")})))
