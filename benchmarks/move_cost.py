@@ -6,6 +6,11 @@ including the run's final flush and summary); issue 4 asks for at most a third.
     python benchmarks/move_cost.py [--spec experiments/fig3a.yaml] [--repeats 5]
                                    [--peer /tmp/mvtb/bin/python] [--live]
                                    [--methods broyden] [--compare experiments/X.yaml]
+                                   [--report F.md]
+
+``--report`` writes a table of each method's median move split into its stages (the
+simulator's frame, the features, the controller's own decision, the simulated robot, the log),
+its moves a second and, with ``--peer``, its ratio to the peer's step.
 
 ``--compare`` times a second spec interleaved with the first (a continuous-timing spec's
 frames against the look-then-move moves of its scene, say) and prints the ratio of a frame's
@@ -51,8 +56,9 @@ class Stopwatch:
 def once(spec, text, method: str, live=None, annotate: bool = True) -> dict[str, float]:
     """One logged run's stages a move: ``frame_ms`` (the simulator's image that contours are
     measured on: render and noise), ``features_ms`` (omega from it, or from the points),
-    ``world_ms`` (the simulated robot's motion), ``log_ms`` (the image logged with points, the
-    outlines and the MCAP write), and ``controller_ms``, the rest: the controller's own
+    ``world_ms`` (the simulated robot's motion), ``render_ms`` (the view rendered for the log
+    with points; contours log the frame they measured), ``log_ms`` (the outlines and the MCAP
+    write, with the run's final flush), and ``controller_ms``, the rest: the controller's own
     decision (estimation, step, stopping rules, records)."""
     spec = with_method(spec, method)
     run = Run(spec, render=False)
@@ -98,6 +104,34 @@ def once(spec, text, method: str, live=None, annotate: bool = True) -> dict[str,
             "bytes_per_move": size / moves}
 
 
+STAGES = ("frame_ms", "features_ms", "controller_ms", "world_ms", "render_ms", "log_ms")
+
+
+def report(args, spec, rows: dict[str, dict[str, float]], peer: float | None) -> None:
+    from uvs.bench.published import Table
+
+    table = Table(f"| {spec.name}, {spec.features}, logging on (medians of {args.repeats}) | "
+                  "moves | frame / features / controller / robot / logged image / log, ms a move | "
+                  "ms a move | log share | moves/s |"
+                  + (" against the peer's step |" if peer else ""),
+                  "| --- | --- | --- | --- | --- | --- |" + (" --- |" if peer else ""),
+                  timed=True)
+    table.started = STARTED
+    table.seeds.append(str(spec.seed))
+    for method, v in rows.items():
+        table.add(f"| {method} | {v['moves']:.0f} | "
+                  + " / ".join(f"{v[k]:.3f}" for k in STAGES)
+                  + f" | {v['total_ms']:.3f} | {100 * v['log_share']:.0f}% | "
+                  f"{v['moves_per_s']:.0f} |" + (f" {v['ratio']:.2f}x |" if peer else ""))
+    if peer:
+        table.add(f"| peer: Corke's IBVS.step (RVC3 scene, machinevision-toolbox-python) | | | "
+                  f"{peer:.3f} | | | 1.00x |")
+    table.report(args.report)
+
+
+STARTED = time.monotonic()
+
+
 def peer_step_ms(python: str) -> float:
     out = subprocess.run([python, str(ROOT / "benchmarks/peer_ibvs.py"), "--repeats", "1"],
                          capture_output=True, text=True, check=True)
@@ -137,6 +171,7 @@ def main() -> None:
     ap.add_argument("--methods", default="calibration,perturbation,broyden")
     ap.add_argument("--compare", default=None,
                     help="a second spec timed interleaved with --spec, with the cost ratio")
+    ap.add_argument("--report", help="write the per-method table as a Markdown report")
     args = ap.parse_args()
     if args.compare:
         compare(args)
@@ -158,6 +193,7 @@ def main() -> None:
           f"(medians of {args.repeats} runs)")
     peer_ms: list[float] = []
     ratios = {}
+    reported: dict[str, dict[str, float]] = {}
     kinds = {"on": [True], "off": [False], "compare": [True, False]}[args.annotations]
     for method in args.methods.split(","):
         rows: dict[bool, list[dict[str, float]]] = {k: [] for k in kinds}
@@ -183,6 +219,9 @@ def main() -> None:
                   f"{meds[False]['moves_per_s'] / meds[True]['moves_per_s']:.3f}x an "
                   f"unannotated one")
         ratios[method] = meds[kinds[0]].get("ratio")
+        reported[method] = meds[kinds[0]]
+    if args.report:
+        report(args, spec, reported, statistics.median(peer_ms) if peer_ms else None)
     if peer_ms:
         print(f"peer: Corke's IBVS.step (RVC3 scene) {statistics.median(peer_ms):.3f} ms "
               f"(median of {len(peer_ms)}, between the runs above); a logged move costs "

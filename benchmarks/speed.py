@@ -56,7 +56,7 @@ def process_seconds(spec: str, repeats: int) -> float:
     return statistics.median(walls)
 
 
-STAGES = ("frame_ms", "features_ms", "controller_ms", "world_ms", "log_ms")
+STAGES = ("frame_ms", "features_ms", "controller_ms", "world_ms", "render_ms", "log_ms")
 
 
 def logged_moves(spec_path: str, repeats: int) -> dict[str, dict[str, float]]:
@@ -90,9 +90,10 @@ def main() -> None:
         table.add(f"| {label}, logging on (`{spec}`, {', '.join(METHODS)}) | "
                   f"{min(rates):.0f}-{max(rates):.0f} moves/s |")
         for m, v in per.items():
-            split.append(f"| {label}, {m}: frame / features / controller / robot / log, "
+            split.append(f"| {label}, {m}: frame / features / controller / robot / logged image / log, "
                          f"ms a move | " + " / ".join(f"{v[k]:.3f}" for k in STAGES)
-                         + f" (of {v['total_ms']:.3f}; log {100 * v['log_share']:.0f}%) |")
+                         + f" (of {v['total_ms']:.3f}; logging "
+                         f"{100 * (v['log_ms'] + v['render_ms']) / v['total_ms']:.0f}%) |")
     for line in split:
         table.add(line)
     table.seeds.append(", ".join(sorted({str(load_spec(ROOT / s)[0].seed) for s in (
