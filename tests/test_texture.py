@@ -149,3 +149,24 @@ def test_a_drifting_exposure_brightens_the_poster_and_the_servo_holds(tmp_path):
     refused = CliRunner().invoke(main, ["validate", str(_spec(tmp_path, scene={
         "background": {"level": 80}}))])
     assert refused.exit_code == 2 and "scene" in refused.output, refused.output
+
+
+def test_visps_photometric_scene_converges_from_visps_start():
+    # experiments/photometric.yaml: ViSP's example's plane, camera and start (cMo = (0, 0,
+    # 1.2), theta-u (15, -5, 20) deg) in uvs's terms, the target view 1 m in front
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from uvs.geometry import invert
+    from uvs.runs.run import run_spec
+    from uvs.spec.schema import load_spec
+
+    spec, _ = load_spec(ROOT / "experiments/photometric.yaml")
+    c_m_o = np.eye(4)
+    c_m_o[:3, :3] = Rotation.from_rotvec(np.radians([15, -5, 20])).as_matrix()
+    c_m_o[:3, 3] = [0, 0, 1.2]
+    np.testing.assert_allclose(invert(spec.cam2world("start")), c_m_o, atol=1e-5)
+    result = run_spec(spec)
+    assert result.outcome.status == "converged"
+    assert result.position_error < 0.01 * result.start_distance
+    assert result.orientation_error < 1.0
