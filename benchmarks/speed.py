@@ -91,7 +91,8 @@ def main() -> None:
                   f"{min(rates):.0f}-{max(rates):.0f} moves/s |")
         for m, v in per.items():
             split.append(f"| {label}, {m}: frame / features / controller / robot / "
-                         f"logged image / log, ms a move | " + " / ".join(f"{v[k]:.3f}" for k in STAGES)
+                         f"logged image / log, ms a move | "
+                         + " / ".join(f"{v[k]:.3f}" for k in STAGES)
                          + f" (of {v['total_ms']:.3f}; logging "
                          f"{100 * (v['log_ms'] + v['render_ms']) / v['total_ms']:.0f}%) |")
     for line in split:
