@@ -221,3 +221,19 @@ def test_two_landmarks_use_all_rows(experiments):
     moves = list(run.moves())
     assert moves[-1].omega.size == 12 and moves[-1].jacobian.shape == (12, 6)
     assert run.result.outcome.status == "converged" and run.result.success()
+
+
+def test_one_registry_names_the_methods_and_runs_each_in_both_timings():
+    from uvs.servo.config import CHOICES, METHODS
+    from uvs.servo.continuous import ContinuousController
+    from uvs.servo.controller import Controller
+    from uvs.servo.methods import LOOK_THEN_MOVE
+    from uvs.servo.registry import CONTINUOUS, controller_class
+
+    assert tuple(LOOK_THEN_MOVE) == tuple(CONTINUOUS) == METHODS
+    assert set(CHOICES["method"]) == set(METHODS) | {"ibvs"}
+    for method in METHODS:
+        assert controller_class(method, "look_then_move") is Controller
+        assert issubclass(controller_class(method, "continuous"), ContinuousController)
+    with pytest.raises(ValueError, match="ibvs"):
+        controller_class("ibvs", "continuous")

@@ -16,13 +16,12 @@ import numpy as np
 from uvs.errors import SpecError, UvsError
 from uvs.layout import FeatureLayout
 from uvs.records import Actuators, Measurement, Move, Outcome
-from uvs.servo.config import ServoConfig
+from uvs.servo.config import METHODS, ServoConfig
 
 __all__ = ["Actuators", "Measurement", "Move", "Outcome", "ServoConfig", "SpecError",
            "Tracker", "UvsError", "actuators", "controller", "load_servo", "load_spec",
            "omega", "read_log", "run", "run_rig", "tracker"]
 
-METHODS = ("calibration", "perturbation", "broyden")  # what the blind controller runs
 
 
 def load_spec(path: str | Path):

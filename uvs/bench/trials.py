@@ -18,12 +18,13 @@ from uvs.bench.intervals import median_interval, wilson
 from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
 from uvs.runs.run import Run, run_spec
+from uvs.servo.config import BASELINE
 from uvs.spec.schema import Spec
 from uvs.world.camera import project
 from uvs.world.landmarks import carry, centroid
 from uvs.world.visibility import unseen
 
-METHODS = ("perturbation", "calibration", "broyden", "ibvs")
+METHODS = ("perturbation", "calibration", "broyden", BASELINE)  # what a bench runs, in order
 MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is declared empty
 
 

@@ -18,8 +18,7 @@ from uvs.robots.free_flyer import FreeFlyer
 from uvs.runs.timed import TimedWorld
 from uvs.servo import Controller
 from uvs.servo.continuous import ContinuousController
-from uvs.servo.perturbed_motion import PerturbedController
-from uvs.servo.swept_motion import SweptController
+from uvs.servo.registry import controller_class
 from uvs.spec.robot import build_arm
 from uvs.spec.schema import Spec, TargetMotionSpec
 from uvs.world.landmarks import carry, centroid
@@ -121,8 +120,7 @@ class Run:
                 None if dyn.max_velocity is None else np.asarray(dyn.max_velocity, float),
                 None if dyn.max_acceleration is None else np.asarray(dyn.max_acceleration,
                                                                      float))
-            kind = {"perturbation": PerturbedController,
-                    "calibration": SweptController}.get(spec.servo.method, ContinuousController)
+            kind = controller_class(spec.servo.method, "continuous")
             self.controller = kind(
                 measure=self.world.measure, actuate=self.world.actuate,
                 actuators=self.robot.actuators, config=spec.servo_config(),

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-METHODS = ("calibration", "perturbation", "broyden")
+METHODS = ("calibration", "perturbation", "broyden")  # the blind methods (uvs.servo.registry)
+BASELINE = "ibvs"  # the calibrated baseline (uvs.baselines), a method name in a spec
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,7 @@ class ServoConfig:
                                f"{', '.join(allowed)}")
 
 
-CHOICES = {"method": METHODS + ("ibvs",), "initial_motion": ("optical_axis", "none"),
+CHOICES = {"method": METHODS + (BASELINE,), "initial_motion": ("optical_axis", "none"),
            "fixation_mode": ("measured", "computed"), "weighting": ("noise", "none"),
            "damping": ("frame", "measured"), "joint_limits": ("avoid", "off"),
            "target_motion": ("estimate", "ignore"),

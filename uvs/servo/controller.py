@@ -18,7 +18,7 @@ from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo.config import ServoConfig
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
-from uvs.servo.methods import METHODS
+from uvs.servo.methods import LOOK_THEN_MOVE
 from uvs.servo.settle import settle
 from uvs.servo.stopping import Settle, Stop
 
@@ -40,7 +40,7 @@ class Controller(ServoLoop):
         # is chosen from measured image motion at the start (Fixation.choose_axes).
         self.fixation = Fixation(tuple(fix) if fix else (), calibrated_camera)
         self.set_fixation_axes(self.fixation.candidates[:2])
-        self.method = METHODS[config.method]
+        self.method = LOOK_THEN_MOVE[config.method]
         self.outcome: Outcome | None = None
 
     def run(self) -> Iterator[Move]:

@@ -22,7 +22,8 @@ from uvs.servo.methods.perturbation import perturbation
 
 Method = Callable[[ServoLoop, Fixation], Iterator[Move]]
 
-METHODS: dict[str, Method] = {
+# each of uvs.servo.config.METHODS in look-then-move (uvs.servo.registry: in every timing)
+LOOK_THEN_MOVE: dict[str, Method] = {
     "calibration": calibration,
     "perturbation": perturbation,
     "broyden": broyden,
