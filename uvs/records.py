@@ -108,6 +108,10 @@ class Move:
     # was delivered and the robot was where ``cam2world`` says; None: look-then-move (the log
     # gives a move 0.1 s)
     time: float | None = None
+    # what the controller had measured when it made this record (its points, extents and
+    # fixation point; omega weighted where the controller weighs it): what evaluation and the
+    # log read, so that they never reach into the controller. Not logged as such.
+    measurement: Measurement | None = None
 
     @property
     def omega_norm(self) -> float:

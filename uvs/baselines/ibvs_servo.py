@@ -61,7 +61,7 @@ class IbvsController:
 
     def _record(self, command: np.ndarray, kind: str) -> Move:
         return Move(move=self.moves, kind=kind, command=command, omega=self.last.omega,
-                    step_limit=np.zeros(self.count), note=NOTE)
+                    step_limit=np.zeros(self.count), note=NOTE, measurement=self.last)
 
     def _stop(self, status: str, reason: str) -> None:
         self.outcome = Outcome(status, reason, self.moves, self.norm(), self.best_norm,

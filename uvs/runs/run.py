@@ -210,7 +210,8 @@ class Run:
                 else self.scene.render(self.robot.cam2world)
         joints = self.robot.joints
         clip = getattr(self.robot, "last_clip", None)
-        last = self.controller.last
+        last = move.measurement
+        assert last is not None, "every controller's record carries its measurement"
         # the regions the extractor took in this move's image, drawn only for the log
         outlines = tuple(self.scene.contours.outlines()) if self.render and \
             self.spec.log.annotations and self.scene.contours is not None else ()

@@ -198,7 +198,8 @@ class ContinuousController:
                     step_limit=self.motion.vmax * self.period,
                     axis=axis, jacobian=jac,
                     jacobian_axes=tuple(range(self.actuators.count)) if jac is not None else (),
-                    updated_column=updated, note=note, time=self.now)
+                    updated_column=updated, note=note, time=self.now,
+                    measurement=self.last)
 
     # -- the run ------------------------------------------------------------------------------
     def run(self) -> Iterator[Move]:
@@ -221,7 +222,7 @@ class ContinuousController:
         if self.layout is None:
             self.layout = FeatureLayout.affine_for(first.omega.size)
         yield Move(move=0, kind="start", command=np.zeros(m), omega=first.omega.copy(),
-                   step_limit=self.motion.vmax * self.period, time=0.0)
+                   step_limit=self.motion.vmax * self.period, time=0.0, measurement=first)
         samples = [first.omega]
         for _ in range(max(cfg.noise_samples - 1, 0)):
             yield from self._frame(np.zeros(m), "rest", note="noise sample at rest")

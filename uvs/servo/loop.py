@@ -225,7 +225,8 @@ class ServoLoop:
         axes = self.axes if jac is not None else ()
         return Move(move=self.moves, kind=kind, command=command.copy(), omega=omega.copy(),
                     step_limit=self.step_limit.copy(), axis=axis, jacobian=jac,
-                    jacobian_axes=axes, updated_column=updated, note=note, frames=frames)
+                    jacobian_axes=axes, updated_column=updated, note=note, frames=frames,
+                    measurement=self.last)
 
     @property
     def stalled_cycles(self) -> int:
