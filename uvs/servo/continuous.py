@@ -29,8 +29,8 @@ from uvs.layout import FeatureLayout
 from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo import noise
 from uvs.servo.config import ServoConfig
-from uvs.servo.estimate import dynamic_secant, secant_correction
-from uvs.servo.limits import StepLimits
+from uvs.servo.estimate import REJECT_RATIO, dynamic_secant, secant_correction
+from uvs.servo.limits import StepLimits, error_scale
 
 
 class _End(Exception):
@@ -39,7 +39,6 @@ class _End(Exception):
 
 GAIN = 2.0  # per second: the error's correction, -GAIN pinv(L) omega (times servo.gain)
 FIXATION_GAIN = 4.0  # per second: the fixation error's decay, with servo.fixation
-REJECT_RATIO = 5.0  # a residual this many times its change: not used (as broyden's)
 # The secant update waits until the motion since its last update is this long (in
 # perturbation sizes; one frame's motion is a few hundredths), or, tracking a moving target,
 # WINDOW seconds have passed: a frame's own change is mostly what the estimate got wrong
@@ -184,16 +183,19 @@ class ContinuousController:
         updated = self._learn() if learn else (axis if kind == "pulse" else None)
         yield self._record(displacement, kind, axis, note, updated)
 
+    def _at_rest(self) -> Generator[Move, None, Measurement]:
+        """A frame period held still, its frame a noise sample (a lost frame ends the run)."""
+        yield from self._frame(np.zeros(self.actuators.count), "rest",
+                               note="noise sample at rest")
+        return self.last
+
     def _seen(self, meas: Measurement) -> None:
         """A frame arrived (the perturbed motion keeps a history of them)."""
 
     def _record(self, displacement: np.ndarray, kind: str, axis: int | None,
                 note: str, updated: int | None) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
-        omega = self.last.omega.copy()
-        if self.weights is not None:  # as measured, not weighted
-            omega = omega / self.weights
-            jac = None if jac is None else jac / self.weights[:, None]
+        omega, jac = noise.unweighted(self.last.omega.copy(), jac, self.weights)
         return Move(move=self.moves, kind=kind, command=displacement.copy(), omega=omega,
                     step_limit=self.motion.vmax * self.period,
                     axis=axis, jacobian=jac,
@@ -223,19 +225,11 @@ class ContinuousController:
             self.layout = FeatureLayout.affine_for(first.omega.size)
         yield Move(move=0, kind="start", command=np.zeros(m), omega=first.omega.copy(),
                    step_limit=self.motion.vmax * self.period, time=0.0, measurement=first)
-        samples = [first.omega]
-        for _ in range(max(cfg.noise_samples - 1, 0)):
-            yield from self._frame(np.zeros(m), "rest", note="noise sample at rest")
-            samples.append(self.last.omega)
-        floor = noise.measure_noise(samples, cfg.tolerance)
-        if cfg.weighting == "noise" and floor.norm > 0:  # each row's noise, as ServoLoop
-            while len(samples) < noise.WEIGHING_SAMPLES:
-                yield from self._frame(np.zeros(m), "rest", note="noise sample at rest")
-                samples.append(self.last.omega)
-            floor = noise.measure_noise(samples, cfg.tolerance)
-        if cfg.weighting == "noise" and floor.norm > 0:  # as look-then-move (ServoLoop)
-            assert self.layout is not None
-            weights, floor = noise.weigh(floor, self.layout.servoed_rows(cfg.fixation))
+        assert self.layout is not None
+        floor, weights = yield from noise.noise_start(
+            first, self._at_rest, cfg.noise_samples, cfg.tolerance, cfg.weighting,
+            self.layout.servoed_rows(cfg.fixation))
+        if weights is not None:
             measured, self.weights = self._measure, weights
             self._measure = lambda: noise.weighted(measured(), weights)
             self.last = noise.weighted(self.last, weights)
@@ -460,8 +454,7 @@ class ContinuousController:
         jac = np.zeros((self.last.omega.size, m)) if self.jacobian is None else self.jacobian
         self.jacobian = jac
         if scale is None:  # shrinking with the error, as the look-then-move sweeps
-            scale = float(np.clip(self.norm() / self.omega0, self.config.min_perturbation,
-                                  1.0))
+            scale = error_scale(self.norm(), self.omega0, self.config.min_perturbation)
         frames = self._sweep_frames(jac, scale)
         before = yield from self._mean_at_rest(frames, None)
         for j in range(m):

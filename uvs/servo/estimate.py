@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+REJECT_RATIO = 5.0  # a secant update whose residual is this many times its change: not made
+
 
 def difference_column(after: np.ndarray, before: np.ndarray, delta: float) -> np.ndarray:
     """The Jacobian column of an axis moved by ``delta``: ``(after - before) / delta``."""

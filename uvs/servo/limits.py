@@ -8,6 +8,12 @@ from uvs.records import Actuators
 from uvs.servo.config import ServoConfig
 
 
+def error_scale(norm: float, omega0: float, floor: float) -> float:
+    """Fraction by which deliberate moves shrink: |omega| over the start's, within
+    ``[floor, 1]`` (``servo.min_perturbation``); both timings size their moves by it."""
+    return float(np.clip(norm / omega0, floor, 1.0))
+
+
 class StepLimits:
     """Per-actuator perturbation sizes, base step limits and the limits in force."""
 

@@ -120,28 +120,26 @@ class ServoLoop:
         converged at its noise floor. Weighting by noise, with noise measured, takes
         WEIGHING_SAMPLES in all and sets :attr:`weights`.
         """
-        samples = [first.omega]
-        for _ in range(max(self.config.noise_samples - 1, 0)):
-            again = self._measure()
-            if again and again.omega.shape == first.omega.shape:
-                samples.append(again.omega)
-        floor = noise.measure_noise(samples, self.config.tolerance)
-        weighing = self.config.weighting == "noise" and floor.norm > 0
-        while weighing and len(samples) < noise.WEIGHING_SAMPLES:  # each row's noise
-            again = self._measure()
-            if not again or again.omega.shape != first.omega.shape:
-                break
-            samples.append(again.omega)
-        if weighing:
-            floor = noise.measure_noise(samples, self.config.tolerance)
-        if weighing and floor.norm > 0:
-            assert self.layout is not None
-            weights, floor = noise.weigh(floor, self.layout.servoed_rows(self.config.fixation))
+        cfg = self.config
+        assert self.layout is not None
+        start = noise.noise_start(first, self._at_rest, cfg.noise_samples, cfg.tolerance,
+                                  cfg.weighting, self.layout.servoed_rows(cfg.fixation))
+        try:  # no move is made: measured where the camera is
+            next(start)
+            raise AssertionError("a look-then-move noise sample moved")
+        except StopIteration as done:
+            floor, weights = done.value
+        if weights is not None:
             measured, self.weights = self._measure, weights
             self._measure = lambda: noise.weighted(measured(), weights)
             self.last = noise.weighted(self.last, weights)
         self.noise, self.noise_norm = floor.per_entry, floor.norm
         self.tolerance = max(self.config.tolerance, 2.0 * self.noise_norm)
+
+    def _at_rest(self) -> Generator[Move, None, Measurement]:
+        """A measurement where the camera is, no move made (a noise sample)."""
+        return self._measure()
+        yield  # a generator that makes no move
 
     # -- moving --------------------------------------------------------------------------
     def norm(self) -> float:
@@ -219,9 +217,7 @@ class ServoLoop:
 
     def record(self, command, kind, axis, omega, updated, note, frames: int = 1) -> Move:
         jac = None if self.jacobian is None else self.jacobian.copy()
-        if self.weights is not None:  # as measured, not weighted
-            omega = omega / self.weights
-            jac = None if jac is None else jac / self.weights[:, None]
+        omega, jac = noise.unweighted(omega, jac, self.weights)
         axes = self.axes if jac is not None else ()
         return Move(move=self.moves, kind=kind, command=command.copy(), omega=omega.copy(),
                     step_limit=self.step_limit.copy(), axis=axis, jacobian=jac,

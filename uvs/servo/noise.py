@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from uvs.records import Measurement
+from uvs.records import Measurement, Move
 
 NOISE_MARGIN = 10.0  # a deliberate move's effect should be this many times the noise
 SETTLE_GAIN = 2.0  # settle gains min(1, SETTLE_GAIN / (k + 1)): Robbins-Monro
@@ -38,6 +38,39 @@ def measure_noise(samples: Sequence[np.ndarray], tolerance: float) -> NoiseFloor
     return NoiseFloor(per_entry, norm)
 
 
+Sample = Callable[[], Generator[Move, None, Measurement]]
+
+
+def noise_start(first: Measurement, at_rest: Sample, samples_wanted: int, tolerance: float,
+                weighting: str, rows: np.ndarray
+                ) -> Generator[Move, None, tuple[NoiseFloor, np.ndarray | None]]:
+    """The noise floor at the start of a run, from ``first`` and measurements taken at rest
+    (``at_rest``: one frame, yielding the records it makes, if any; a look-then-move
+    controller measures without moving, a continuous one holds still for a frame period), in
+    either timing: ``samples_wanted`` in all (``servo.noise_samples``), and with weighting by
+    noise and noise measured, :data:`WEIGHING_SAMPLES` and each row's weight. A measurement
+    that fails is left out, and ends the extra samples. Returns the floor (weighted, with
+    weights) and the weights (None: unweighted)."""
+    samples = [first.omega]
+    for _ in range(max(samples_wanted - 1, 0)):
+        again = yield from at_rest()
+        if again and again.omega.shape == first.omega.shape:
+            samples.append(again.omega)
+    floor = measure_noise(samples, tolerance)
+    weighing = weighting == "noise" and floor.norm > 0
+    while weighing and len(samples) < WEIGHING_SAMPLES:  # each row's noise
+        again = yield from at_rest()
+        if not again or again.omega.shape != first.omega.shape:
+            break
+        samples.append(again.omega)
+    if weighing:
+        floor = measure_noise(samples, tolerance)
+    if weighing and floor.norm > 0:
+        weights, floor = weigh(floor, rows)
+        return floor, weights
+    return floor, None
+
+
 def row_weights(per_entry: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """Weights that bring every servoed row of omega (``rows``) noisier than their median row
     down to that row's noise, ``min(1, median std / std)``: a row that is mostly noise weighs
@@ -65,6 +98,15 @@ def weighted(meas: Measurement, weights: np.ndarray | None) -> Measurement:
     if weights is None or not meas or meas.omega.shape != weights.shape:
         return meas
     return dataclasses.replace(meas, omega=meas.omega * weights)
+
+
+def unweighted(omega: np.ndarray, jac: np.ndarray | None, weights: np.ndarray | None
+               ) -> tuple[np.ndarray, np.ndarray | None]:
+    """omega and a Jacobian estimate as measured: the weighting by noise taken back off (what
+    a record holds; both timings weigh what they measure, :func:`weighted`)."""
+    if weights is None:
+        return omega, jac
+    return omega / weights, None if jac is None else jac / weights[:, None]
 
 
 def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,

@@ -29,6 +29,7 @@ import numpy as np
 from uvs.records import Measurement, Move
 from uvs.servo import noise
 from uvs.servo.continuous import ContinuousController, Motion, pulse
+from uvs.servo.limits import error_scale
 
 MARGIN = 3  # frames fitted before and after a perturbation
 FIT_RATIO = 0.1  # a fit whose residual is over this share of the perturbation's effect: refused
@@ -73,8 +74,8 @@ class PerturbedController(ContinuousController):
 
     def _start_perturbation(self) -> None:
         j = self.axis
-        size = self.perturbation[j] * float(np.clip(self.norm() / self.omega0,
-                                                    self.config.min_perturbation, 1.0))
+        size = self.perturbation[j] * error_scale(self.norm(), self.omega0,
+                                                  self.config.min_perturbation)
         # within half the limits: the trajectory has the other half
         out = pulse(size, self.motion.amax[j] / 2, self.motion.vmax[j] / 2, self.period)
         self._plan = out + [-v for v in out]

@@ -8,6 +8,7 @@ from collections.abc import Generator
 import numpy as np
 
 from uvs.records import Measurement, Move
+from uvs.servo import limits
 from uvs.servo.estimate import difference_column
 from uvs.servo.loop import ServoLoop
 from uvs.servo.noise import NOISE_MARGIN
@@ -15,7 +16,7 @@ from uvs.servo.noise import NOISE_MARGIN
 
 def error_scale(loop: ServoLoop) -> float:
     """Fraction by which perturbations shrink: the remaining error, within limits."""
-    return float(np.clip(loop.norm() / loop.omega0, loop.config.min_perturbation, 1.0))
+    return limits.error_scale(loop.norm(), loop.omega0, loop.config.min_perturbation)
 
 
 def perturbation_size(loop: ServoLoop, axis: int, column: np.ndarray | None = None,

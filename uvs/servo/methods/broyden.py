@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from uvs.records import Measurement, Move
-from uvs.servo.estimate import dynamic_secant, secant_correction
+from uvs.servo.estimate import REJECT_RATIO, dynamic_secant, secant_correction
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
 from uvs.servo.noise import NOISE_MARGIN
@@ -54,7 +54,7 @@ class Secant:
     lost in the noise, is not used; one whose observed change disagrees with the prediction by
     more than ``REJECT_RATIO`` times the change itself is rejected and counted."""
 
-    REJECT_RATIO = 5.0
+    REJECT_RATIO = REJECT_RATIO
 
     def __init__(self, scale: np.ndarray, drift: Drift | None = None):
         self.scale = scale
