@@ -152,14 +152,19 @@ class ContinuousController:
     def norm(self) -> float:
         return float(np.linalg.norm(self.last.omega))
 
+    def _end(self, status: str, reason: str, norm: float | None = None) -> None:
+        """The run ends ``status`` for ``reason``, at |omega| ``norm`` (default: now)."""
+        self.outcome = Outcome(status, reason, self.moves,
+                               self.norm() if norm is None else norm, self.best_norm,
+                               self.best_move, self.frames)
+
     def _frame(self, wanted: np.ndarray, kind: str, axis: int | None = None,
                note: str = "", learn: bool = False) -> Iterator[Move]:
         """Send the velocity for one frame period, take the next frame, learn from it (with
         ``learn``: the estimate's update, :meth:`_learn`), record it."""
         if self.frames >= self.config.max_moves:
-            self.outcome = Outcome("max_moves", f"frame budget of {self.config.max_moves} spent "
-                                   f"at |omega| = {self.norm():.3g}", self.moves, self.norm(),
-                                   self.best_norm, self.best_move, self.frames)
+            self._end("max_moves", f"frame budget of {self.config.max_moves} spent at "
+                      f"|omega| = {self.norm():.3g}")
             raise _End
         end = self.motion.shape(wanted)
         displacement = self.motion.commit(end)
@@ -171,10 +176,8 @@ class ContinuousController:
             self.last = meas if meas else Measurement(np.full_like(self.last.omega, np.nan),
                                                       ok=False, reason=meas.reason)
             yield self._record(displacement, kind, axis, meas.reason or "omega not finite", None)
-            self.outcome = Outcome("lost" if not meas else "diverged",
-                                   f"frame {self.frames}: {meas.reason or 'omega not finite'}",
-                                   self.moves, float("nan"), self.best_norm, self.best_move,
-                                   self.frames)
+            self._end("lost" if not meas else "diverged",
+                      f"frame {self.frames}: {meas.reason or 'omega not finite'}", float("nan"))
             raise _End
         self.last = meas
         self._seen(meas)
@@ -262,17 +265,14 @@ class ContinuousController:
             if self.norm() < self.tolerance:
                 held += 1
                 if held > cfg.latency and self.drift is None:
-                    self.outcome = Outcome("converged", f"|omega| = {self.norm():.3g} < "
-                                           f"{self.tolerance:.3g}", self.moves, self.norm(),
-                                           self.best_norm, self.best_move, self.frames)
+                    self._end("converged", f"|omega| = {self.norm():.3g} < "
+                              f"{self.tolerance:.3g}")
                     return
             else:
                 held = 0
             if self.norm() > cfg.divergence_factor * self.omega0:
-                self.outcome = Outcome("diverged", f"|omega| = {self.norm():.3g}, over "
-                                       f"{cfg.divergence_factor:g} times the start's",
-                                       self.moves, self.norm(), self.best_norm,
-                                       self.best_move, self.frames)
+                self._end("diverged", f"|omega| = {self.norm():.3g}, over "
+                          f"{cfg.divergence_factor:g} times the start's")
                 return
             if self._stale(jac):
                 yield from self._begin()
@@ -323,11 +323,9 @@ class ContinuousController:
             step = np.clip(step, -self.step_limit, self.step_limit)
             yield from self._move_by(step, "frame", "settle")
             omega = yield from self._mean_at_rest(frames, None)
-        self.outcome = Outcome("converged", f"{reason}; then {self.config.settle_moves} "
-                               f"averaging moves of {frames} frames each (|omega| within "
-                               f"{noise.OFF_FLOOR:g} x the noise of the mean {floor:.3g})",
-                               self.moves, self.norm(), self.best_norm, self.best_move,
-                               self.frames)
+        self._end("converged", f"{reason}; then {self.config.settle_moves} averaging moves "
+                  f"of {frames} frames each (|omega| within {noise.OFF_FLOOR:g} x the noise "
+                  f"of the mean {floor:.3g})")
 
     # -- broyden's estimate (a subclass may estimate otherwise) -------------------------------
     def _begin(self) -> Iterator[Move]:
