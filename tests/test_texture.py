@@ -146,9 +146,6 @@ def test_a_drifting_exposure_brightens_the_poster_and_the_servo_holds(tmp_path):
     result = CliRunner().invoke(main, ["run", str(_spec(tmp_path, scene={
         "exposure": {"drift": -0.9, "flicker": 0.05}})), "--no-log"])
     assert result.exit_code == 0 and "status: converged" in result.output, result.output
-    refused = CliRunner().invoke(main, ["validate", str(_spec(tmp_path, scene={
-        "background": {"level": 80}}))])
-    assert refused.exit_code == 2 and "scene" in refused.output, refused.output
 
 
 def test_visps_photometric_scene_converges_from_visps_start():
@@ -170,3 +167,23 @@ def test_visps_photometric_scene_converges_from_visps_start():
     assert result.outcome.status == "converged"
     assert result.position_error < 0.01 * result.start_distance
     assert result.orientation_error < 1.0
+
+
+def test_a_poster_over_a_textured_background_converges_and_verifies(tmp_path):
+    # experiments/fig3a-texture-backdrop.yaml: the patch's surroundings are a photograph-like
+    # backdrop, composed behind the poster (world.scene_render.compose)
+    from uvs.runs.run import Run
+    from uvs.spec.schema import load_spec
+
+    path = ROOT / "experiments/fig3a-texture-backdrop.yaml"
+    spec, _ = load_spec(path)
+    scene = Run(spec, render=False).scene
+    image = scene.camera_image(spec.cam2world("target"))
+    outside = ~scene.contours.masks[0]
+    assert image[outside].std() > 20  # texture around the patch, not black
+    log = tmp_path / "b.mcap"
+    result = CliRunner().invoke(main, ["run", str(path), "--log", str(log)])
+    assert result.exit_code == 0 and "status: converged" in result.output, result.output
+    replay = CliRunner().invoke(main, ["replay", str(log), "--verify", "--out",
+                                       str(tmp_path / "fig")])
+    assert "largest |omega| difference 0" in replay.output, replay.output

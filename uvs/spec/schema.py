@@ -711,12 +711,6 @@ def _with_textures(spec: Spec, path: str) -> Spec:
                             "lens distortion bends: camera.distortion must be zero")
         landmarks[i] = lm.model_copy(update={"texture": str(target.resolve())})
     if spec.features == "texture":
-        sc = spec.scene
-        plain = sc.model_copy(update={"exposure": type(sc.exposure)()})
-        if plain.active:
-            raise SpecError(path, "scene", "features: texture renders plain scenes with "
-                            "scene.exposure only (textured landmarks over a background, "
-                            "light or distractors are not composed with them yet)")
         if not any(lm.texture for lm in landmarks):
             raise SpecError(path, "features", "texture aligns on the landmarks' textures, and "
                             "no landmark has one (landmarks[i].texture)")

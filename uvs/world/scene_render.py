@@ -241,6 +241,13 @@ def compose(landmarks: Sequence[Landmark], albedo: Sequence[float],
         if cov.size == 0:
             continue
         lit = grey * shade(lm.normal, cam2world, lm.plane2world[:3, 3], light)
+        if lm.texture is not None:  # a picture: its grey levels, shaded and weighted alike
+            from uvs.world.texture import textured
+
+            picture = textured(lm, cam2world, intr, (r0 + y0, c0 + x0, *cov.shape))
+            if picture is None:
+                continue
+            lit = picture * np.float32(lit / WHITE)
         under = image[r0:r0 + cov.shape[0], c0:c0 + cov.shape[1]]
         under += cov.astype(np.float32) * (lit - under)
     if gain != 1.0:

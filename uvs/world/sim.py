@@ -32,6 +32,12 @@ REACH = MARGIN_FRACTION + 0.1
 REACH_PX = MARGIN_PX + 8
 
 
+def _beyond_exposure(look: Look) -> bool:
+    """A scene with a background, light or distractors, not only a changing exposure."""
+    return bool(look.level or look.contrast or look.image or look.light is not None
+                or look.distractors)
+
+
 def canvas_of(intrinsics: Intrinsics, bounded: bool, features: str) -> tuple[int, Intrinsics]:
     """The pad and the intrinsics of the canvas images are made on: with contours and an
     unbounded field of view, padded by half the image width on each side (so a landmark
@@ -90,8 +96,10 @@ class Scene:
         self.contours: ContourFeatures | TrackedContours | TextureFeatures | None = None
         w, h = intrinsics.width, intrinsics.height
         self.pad, self.canvas = canvas_of(intrinsics, bounded, features)
+        # a scene's camera: for contours, and for textures beyond the exposure alone
         self.camera = Camera(look, self.landmarks, target2world, self.canvas) \
-            if look is not None and features == "contours" else None
+            if look is not None and (features == "contours" or (
+                features == "texture" and _beyond_exposure(look))) else None
         # textured landmarks in a plain scene: only the exposure changes (scene.exposure)
         self.exposure = self.camera.exposure if self.camera is not None else \
             Exposure(look) if look is not None and features == "texture" else None
