@@ -244,7 +244,8 @@ def compose(landmarks: Sequence[Landmark], albedo: Sequence[float],
         if lm.texture is not None:  # a picture: its grey levels, shaded and weighted alike
             from uvs.world.texture import textured
 
-            picture = textured(lm, cam2world, intr, (r0 + y0, c0 + x0, *cov.shape))
+            picture = textured(lm, cam2world, intr,
+                                (r0 + y0, c0 + x0, cov.shape[0], cov.shape[1]))
             if picture is None:
                 continue
             lit = picture * np.float32(lit / WHITE)
