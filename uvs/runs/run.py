@@ -106,7 +106,7 @@ class Run:
                                 streams=self.streams)
         self._carry()
         intr = self.scene.intrinsics
-        calibrated = (intr.focal_length, *intr.principal_point) \
+        calibrated = (intr.focal_length, intr.principal_point[0], intr.principal_point[1]) \
             if spec.servo.fixation_mode == "computed" else None
         self.continuous = spec.servo.timing.mode == "continuous"
         self.world_motion = None if self.continuous else world_motion(spec, self.scene)
