@@ -42,7 +42,13 @@ def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: 
 
     from uvs.spec.file import load_yaml, read_text
     from uvs.spec.robot import RobotSpec
-    from uvs.spec.schema import ServoSpec, check_timing, servo_config_of, validated
+    from uvs.spec.schema import (
+        ServoSpec,
+        check_timing,
+        resolved_weighting,
+        servo_config_of,
+        validated,
+    )
 
     where = "servo"
     raw: Any = {} if servo is None else servo
@@ -58,10 +64,9 @@ def load_servo(servo: Mapping[str, Any] | str | Path | None = None, appearance: 
     check_timing(SimpleNamespace(servo=section, robot=RobotSpec(), features="points"), where)
     if appearance not in ("affine", "projective"):
         raise UvsError(f"appearance: affine or projective, got {appearance!r}")
-    weighting = section.weighting if section.weighting != "auto" else \
-        ("noise" if appearance == "projective" else "none")
     enabled = section.visibility.enabled
-    return servo_config_of(section, weighting, view if enabled is None else enabled)
+    return servo_config_of(section, resolved_weighting(section, appearance),
+                           view if enabled is None else enabled)
 
 
 def actuators(names: Sequence[str], kinds: Sequence[str], optical_axis: int | None = None,

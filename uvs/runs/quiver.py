@@ -20,7 +20,6 @@ from uvs.runs.run import make_scene
 from uvs.servo.loop import ServoLoop
 from uvs.servo.sweep import calibrate
 from uvs.spec.schema import Spec
-from uvs.vision.texture import TextureFeatures
 from uvs.world.landmarks import Landmark, centroid
 from uvs.world.sim import Scene
 
@@ -123,10 +122,8 @@ def sample_at(spec: Spec, scene: Scene, index, pose: np.ndarray,
               keep_image: bool = False) -> Sample:
     """Estimate L at ``pose`` by calibration moves, as the servo does, and the movement."""
     flyer = FreeFlyer(pose)
-    if isinstance(scene.contours, TextureFeatures):
-        scene.contours.reset()  # each grid pose is a fresh view: a global search
-    elif scene.contours is not None:
-        scene.contours.previous = None  # each grid pose is a fresh view: match by signature
+    if scene.contours is not None:
+        scene.contours.reset()  # each grid pose is a fresh view: searched for afresh
     config = replace(spec.servo_config(), method="calibration", fixation=False,
                      noise_samples=1, adaptive=False)
     layout = spec.layout()

@@ -60,8 +60,7 @@ def rig_bench(spec: RigSpec, count: int, methods: list[str],
                 assert result is not None
                 o = result.outcome
                 rows.append({"method": method, "start": index, "status": o.status,
-                             "success": int(bool(np.isfinite(result.position_error))
-                                            and result.success()),
+                             "success": int(result.success()),  # False without truth (NaN)
                              "moves": o.moves, "frames": o.frames,
                              "path_ratio": result.path_ratio,
                              "position_error": result.position_error,

@@ -24,6 +24,7 @@ from uvs.spec.schema import (
     ServoSpec,
     Spec,
     check_timing,
+    resolved_weighting,
     servo_config_of,
     spec_from_mapping,
     validated,
@@ -114,9 +115,7 @@ class RigSpec(Strict):
         # contours are measured only inside the image: the view-keeping step is on unless the
         # spec turns it off
         visibility = self.servo.visibility.enabled
-        weighting = self.servo.weighting if self.servo.weighting != "auto" else \
-            ("noise" if self.appearance == "projective" else "none")
-        return servo_config_of(self.servo, weighting,
+        return servo_config_of(self.servo, resolved_weighting(self.servo, self.appearance),
                                True if visibility is None else visibility)
 
 

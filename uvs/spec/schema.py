@@ -476,10 +476,8 @@ class Spec(Strict):
 
     @property
     def weighting(self) -> str:
-        """servo.weighting with auto resolved: noise with projective appearance, else none."""
-        if self.servo.weighting == "auto":
-            return "noise" if self.appearance == "projective" else "none"
-        return self.servo.weighting
+        """servo.weighting with auto resolved (:func:`resolved_weighting`)."""
+        return resolved_weighting(self.servo, self.appearance)
 
     @property
     def keeps_in_view(self) -> bool:
@@ -504,6 +502,14 @@ class Spec(Strict):
                                f"cannot fix the rotation ({fit.reason.split(': ')[0]}); use an "
                                f"asymmetric polygon or a preset (l_shape, pie270, irregular)")
         return out
+
+
+def resolved_weighting(servo: ServoSpec, appearance: str) -> str:
+    """``servo.weighting`` with auto resolved: noise with projective appearance (whose px, py
+    carry a gain), else none."""
+    if servo.weighting == "auto":
+        return "noise" if appearance == "projective" else "none"
+    return servo.weighting
 
 
 def servo_config_of(s: ServoSpec, weighting: str, visibility: bool,

@@ -210,6 +210,10 @@ class ContourFeatures:
         self._target_image = target_image
         self._image: np.ndarray | None = None
 
+    def reset(self) -> None:
+        """Forget the last frame's regions: the next frame is matched by signature."""
+        self.previous = None
+
     def measure(self, image: np.ndarray) -> Measurement:
         self._image = None  # no outlines to draw unless this image is measured
         window = self._window(image.shape)

@@ -122,7 +122,7 @@ class TextureFeatures:
         self.started = [False] * len(self.patches)  # a map found on the previous frame
         self.correlations = [1.0] * len(self.patches)
         self.note = ""
-        self._ones: dict[tuple[int, ...], np.ndarray] = {}
+        self._ones = np.ones((0, 0), np.uint8)  # views of it: every input pixel valid
         self._templates = [_pyramid(p.template, levels) for p in self.patches]
         self._masks = [[(cv2.resize(p.mask, (t.shape[1], t.shape[0]),
                                     interpolation=cv2.INTER_NEAREST) > 0).astype(np.uint8)
@@ -210,11 +210,13 @@ class TextureFeatures:
         return warp, float(rho), ""
 
     def _valid(self, shape: tuple[int, ...]) -> np.ndarray:
-        """The input image's validity mask: every pixel (one array per size, kept)."""
-        key = tuple(shape[:2])
-        if key not in self._ones:
-            self._ones[key] = np.ones(key, np.uint8)
-        return self._ones[key]
+        """The input image's validity mask: every pixel (a view of one array of ones, grown
+        to the largest crop asked for; a cache per crop shape grew with every new crop)."""
+        h, w = shape[:2]
+        if self._ones.shape[0] < h or self._ones.shape[1] < w:
+            self._ones = np.ones((max(h, self._ones.shape[0]), max(w, self._ones.shape[1])),
+                                 np.uint8)
+        return self._ones[:h, :w]
 
     def measure(self, image: np.ndarray) -> Measurement:
         h, w = image.shape[:2]

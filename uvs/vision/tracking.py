@@ -477,15 +477,12 @@ class TrackedContours:
         prev = [t.previous for t in self.tracks]
         return None if any(p is None for p in prev) else prev  # type: ignore[return-value]
 
-    @previous.setter
-    def previous(self, value: None) -> None:
-        if value is None:
-            self._lost()
-
     def _lost(self) -> None:
         """A failed frame: the next one searches the whole image again."""
         for track in self.tracks:
             track.previous = None
+
+    reset = _lost  # forget the last frame (a fresh view), as every extractor can
 
     @staticmethod
     def _band(grey: float, contrast: float) -> tuple[float, float]:

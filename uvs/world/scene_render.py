@@ -79,11 +79,7 @@ class Camera:
                                       look.scale, look.image, rng) \
             if (look.level or look.contrast or look.image) else None
         self.distractors = make_distractors(landmarks, look.distractors, rng)
-        self.exposure = Exposure(look)
-
-    def tick(self) -> None:
-        """The robot made a move."""
-        self.exposure.tick()
+        self.exposure = Exposure(look)  # ticked by the scene, with every robot move
 
     def gain(self) -> float:
         """This frame's exposure gain (:class:`Exposure`)."""

@@ -54,8 +54,6 @@ class Secant:
     lost in the noise, is not used; one whose observed change disagrees with the prediction by
     more than ``REJECT_RATIO`` times the change itself is rejected and counted."""
 
-    REJECT_RATIO = REJECT_RATIO
-
     def __init__(self, scale: np.ndarray, drift: Drift | None = None):
         self.scale = scale
         self.drift = drift
@@ -77,7 +75,7 @@ class Secant:
             if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * c.noise_norm:
                 return None  # the move's effect would be lost in the measurement noise
             residual = change - jac @ step
-            if np.linalg.norm(residual[rows]) > self.REJECT_RATIO * np.linalg.norm(change[rows]):
+            if np.linalg.norm(residual[rows]) > REJECT_RATIO * np.linalg.norm(change[rows]):
                 self.rejected += 1
                 return None
             self.rejected = 0
@@ -94,7 +92,7 @@ class Secant:
         assert drift is not None
         residual = change - jac @ step - drift.b
         rows = c.rows
-        if np.linalg.norm(residual[rows]) > self.REJECT_RATIO * max(
+        if np.linalg.norm(residual[rows]) > REJECT_RATIO * max(
                 float(np.linalg.norm(change[rows])), float(np.linalg.norm(drift.b[rows]))):
             self.rejected += 1
             return None
