@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvs.baselines.ibvs import Gain, control_law, interaction_matrix, normalised
-from uvs.records import Measurement, Move, Outcome
+from uvs.records import Measurement, Move
+from uvs.servo.progress import Progress
 
 NOTE = "calibrated IBVS"
 
@@ -33,12 +34,13 @@ class Beliefs:
     gain: Gain
 
 
-class IbvsController:
+class IbvsController(Progress):
     """Same interface as :class:`uvs.servo.Controller` for :class:`uvs.runs.run.Run`."""
 
     def __init__(self, measure: Callable[[], Measurement], actuate: Callable[[np.ndarray], object],
                  count: int, beliefs: Beliefs, desired_px: list[np.ndarray], tolerance: float,
                  max_moves: int, to_command: Callable[[np.ndarray], np.ndarray] | None = None):
+        super().__init__()
         self._measure, self._actuate, self.count = measure, actuate, count
         # the robot's command for a camera twist: the free flyer's own axes, or an arm's
         # through its kinematics (uvs.baselines.ibvs_arm)
@@ -46,15 +48,6 @@ class IbvsController:
         self.beliefs, self.tolerance, self.max_moves = beliefs, tolerance, max_moves
         b = beliefs
         self.desired = np.vstack([(p - b.principal_point) / b.focal_length for p in desired_px])
-        self.moves = 0
-        self.last = Measurement(np.zeros(0))
-        self.best_norm, self.best_move = float("inf"), 0
-        self.outcome: Outcome | None = None
-
-    @property
-    def frames(self) -> int:
-        """Frames measured after moves: one a move."""
-        return self.moves
 
     def norm(self) -> float:
         return float(np.linalg.norm(self.last.omega)) if self.last.omega.size else float("nan")
@@ -62,10 +55,6 @@ class IbvsController:
     def _record(self, command: np.ndarray, kind: str) -> Move:
         return Move(move=self.moves, kind=kind, command=command, omega=self.last.omega,
                     step_limit=np.zeros(self.count), note=NOTE, measurement=self.last)
-
-    def _stop(self, status: str, reason: str) -> None:
-        self.outcome = Outcome(status, reason, self.moves, self.norm(), self.best_norm,
-                               self.best_move, self.frames)
 
     def run(self) -> Iterator[Move]:
         """Measure, stop or step, as the CALIBRATED baseline always has: one measurement a
@@ -75,30 +64,30 @@ class IbvsController:
         meas = self._measure()
         while True:
             if not meas:
-                self._stop("lost", f"move {self.moves}: {meas.reason}")
+                self.end("lost", f"move {self.moves}: {meas.reason}")
                 return
             self.last = meas
             norm = self.norm()
-            if norm < self.best_norm:
-                self.best_norm, self.best_move = norm, self.moves
+            self.seen(norm)
             yield self._record(command, "start" if self.moves == 0 else "step")
             if norm < self.tolerance:
-                self._stop("converged", f"|omega| = {norm:.3g} < tolerance {self.tolerance:g}")
+                self.end("converged", f"|omega| = {norm:.3g} < tolerance {self.tolerance:g}")
                 return
             if self.moves >= self.max_moves:
-                self._stop("max_moves", f"move budget of {self.max_moves} spent")
+                self.end("max_moves", f"move budget of {self.max_moves} spent")
                 return
             xy = (np.vstack(meas.points) - b.principal_point) / b.focal_length
             e = (xy - self.desired).ravel()
             v = control_law(interaction_matrix(xy, b.depths()), e, b.gain)
             if not np.all(np.isfinite(v)):
-                self._stop("diverged", f"move {self.moves}: velocity not finite")
+                self.end("diverged", f"move {self.moves}: velocity not finite")
                 return
             command = np.concatenate([v[:3], np.degrees(v[3:])])
             if self.to_command is not None:
                 command = self.to_command(command)
             self._actuate(command)
             self.moves += 1
+            self.frames += 1  # one measurement a move
             meas = self._measure()
 
 

@@ -113,8 +113,7 @@ class RigRun:
                   ) -> RunResult:
         self.stop_note = self.guard.stop()
         c = self.controller
-        self.result = self.evaluate(Outcome(status, reason, c.moves, c.norm(), c.best_norm,
-                                            c.best_move, c.frames))
+        self.result = self.evaluate(c.outcome_of(status, reason))
         return self.result
 
     def evaluate(self, outcome: Outcome | None) -> RunResult:

@@ -199,8 +199,7 @@ class Run:
 
     def interrupt(self, reason: str = "interrupted by the user") -> RunResult:
         c = self.controller
-        self.result = self._evaluate(Outcome("interrupted", reason, c.moves, c.norm(),
-                                             c.best_norm, c.best_move, c.frames))
+        self.result = self._evaluate(c.outcome_of("interrupted", reason))
         return self.result
 
     def _with_truth(self, move: Move) -> Move:

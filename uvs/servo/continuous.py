@@ -26,11 +26,14 @@ from collections.abc import Callable, Generator, Iterator
 import numpy as np
 
 from uvs.layout import FeatureLayout
+from uvs.ramp import ramp_displacement, ramp_end
 from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo import noise
+from uvs.servo.averaging import mean_at_rest
 from uvs.servo.config import ServoConfig
-from uvs.servo.estimate import REJECT_RATIO, dynamic_secant, secant_correction
+from uvs.servo.estimate import Secant
 from uvs.servo.limits import StepLimits, error_scale
+from uvs.servo.progress import Progress
 
 
 class _End(Exception):
@@ -48,8 +51,9 @@ WINDOW = 0.5
 
 
 class Motion:
-    """The controller's own velocities, one linear ramp per frame period: what it commanded
-    within its limits, hence the motion it made between any two times."""
+    """The controller's own velocities, one linear ramp per frame period
+    (:mod:`uvs.ramp`, the law the robot follows): what it commanded within its limits,
+    hence the motion it made between any two times."""
 
     def __init__(self, count: int, period: float, max_velocity: np.ndarray,
                  max_acceleration: np.ndarray):
@@ -60,9 +64,7 @@ class Motion:
     def shape(self, wanted: np.ndarray) -> np.ndarray:
         """The velocity at the end of the next period: ``wanted`` within the velocity limits,
         reached as far as the acceleration limits allow."""
-        target = np.clip(wanted, -self.vmax, self.vmax)
-        step = self.amax * self.period
-        return self.velocity + np.clip(target - self.velocity, -step, step)
+        return ramp_end(self.velocity, wanted, self.vmax, self.amax, self.period)
 
     def commit(self, end: np.ndarray) -> np.ndarray:
         """Record the next period's ramp to ``end``; its displacement."""
@@ -80,8 +82,7 @@ class Motion:
             a, b = max(t0, k * p) - k * p, min(t1, (k + 1) * p) - k * p
             if b <= a:
                 continue
-            v0, v1 = self.ramps[k]
-            out += v0 * (b - a) + (v1 - v0) * (b * b - a * a) / (2 * p)
+            out += ramp_displacement(*self.ramps[k], a, b, p)
         return out
 
 
@@ -101,13 +102,14 @@ def pulse(goal: float, acceleration: float, velocity: float, period: float) -> l
         [peak * (n - i) / n for i in range(1, n + 1)]
 
 
-class ContinuousController:
+class ContinuousController(Progress):
     """Runs broyden in time, yielding a :class:`~uvs.records.Move` per frame (kind ``pulse``
     while calibrating, ``frame`` after, ``rest`` for the noise samples at the start)."""
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object], actuators: Actuators,
                  config: ServoConfig, layout: FeatureLayout | None = None):
+        super().__init__()
         self._measure, self._actuate = measure, actuate
         self.actuators, self.config, self.layout = actuators, config, layout
         m = actuators.count
@@ -123,17 +125,13 @@ class ContinuousController:
         self.motion = Motion(m, self.period, np.minimum(vmax, limits.current / self.period),
                              amax)
         self.delay = config.latency * self.period + 0.5 * config.exposure  # exposure to now
-        self.frames = 0  # frames sent (periods elapsed)
-        self.moves = 0
+        # frames sent (periods elapsed): in time, a move is a frame
         self.jacobian: np.ndarray | None = None
         self.drift: np.ndarray | None = None  # the target's motion term of omega per second
-        self.last = Measurement(omega=np.zeros(0))
         self.noise_norm = 0.0
         self.weights: np.ndarray | None = None  # weighting by noise (as ServoLoop.weights)
         self.tolerance = config.tolerance
-        self.best_norm, self.best_move = np.inf, 0
-        self.outcome: Outcome | None = None
-        self.rejected = 0
+        self.secant = Secant(self.perturbation)  # Broyden's update over the secant's window
         # servo.fixation: the two fixation axes hold the landmarks' centroid (the first two
         # candidates where the robot names more)
         self.fixation_axes: tuple[int, ...] = tuple(actuators.fixation_axes[:2]) \
@@ -149,21 +147,12 @@ class ContinuousController:
         """When the frame in hand was exposed (its middle), in seconds from the start."""
         return self.now - self.delay
 
-    def norm(self) -> float:
-        return float(np.linalg.norm(self.last.omega))
-
-    def _end(self, status: str, reason: str, norm: float | None = None) -> None:
-        """The run ends ``status`` for ``reason``, at |omega| ``norm`` (default: now)."""
-        self.outcome = Outcome(status, reason, self.moves,
-                               self.norm() if norm is None else norm, self.best_norm,
-                               self.best_move, self.frames)
-
     def _frame(self, wanted: np.ndarray, kind: str, axis: int | None = None,
                note: str = "", learn: bool = False) -> Iterator[Move]:
         """Send the velocity for one frame period, take the next frame, learn from it (with
         ``learn``: the estimate's update, :meth:`_learn`), record it."""
         if self.frames >= self.config.max_moves:
-            self._end("max_moves", f"frame budget of {self.config.max_moves} spent at "
+            self.end("max_moves", f"frame budget of {self.config.max_moves} spent at "
                       f"|omega| = {self.norm():.3g}")
             raise _End
         end = self.motion.shape(wanted)
@@ -176,13 +165,12 @@ class ContinuousController:
             self.last = meas if meas else Measurement(np.full_like(self.last.omega, np.nan),
                                                       ok=False, reason=meas.reason)
             yield self._record(displacement, kind, axis, meas.reason or "omega not finite", None)
-            self._end("lost" if not meas else "diverged",
+            self.end("lost" if not meas else "diverged",
                       f"frame {self.frames}: {meas.reason or 'omega not finite'}", float("nan"))
             raise _End
         self.last = meas
         self._seen(meas)
-        if self.norm() < self.best_norm:
-            self.best_norm, self.best_move = self.norm(), self.moves
+        self.seen(self.norm())
         updated = self._learn() if learn else (axis if kind == "pulse" else None)
         yield self._record(displacement, kind, axis, note, updated)
 
@@ -213,7 +201,7 @@ class ContinuousController:
         except _End:
             pass
         if self.outcome is None:  # pragma: no cover - every path sets it
-            self.outcome = Outcome("interrupted", "", self.moves, self.norm())
+            self.end("interrupted", "")
 
     def _run(self) -> Iterator[Move]:
         cfg = self.config
@@ -240,12 +228,13 @@ class ContinuousController:
         self.tolerance = max(cfg.tolerance, 2.0 * self.noise_norm)
         self.omega0 = max(self.norm(), 1e-12)
         if self.norm() < self.tolerance:
-            self.outcome = Outcome("converged", f"the start is already within tolerance: "
-                                   f"|omega| = {self.norm():.3g}; no motion made", self.moves,
-                                   self.norm(), self.norm(), 0, self.frames)
+            self.best_norm, self.best_move = self.norm(), 0
+            self.end("converged", f"the start is already within tolerance: |omega| = "
+                     f"{self.norm():.3g}; no motion made")
             return
         estimate = cfg.target_motion == "estimate"
         self.drift = np.zeros(first.omega.size) if estimate else None
+        self.secant = Secant(self.perturbation, self.drift)
         yield from self._begin()
         gain = GAIN * (cfg.gain if cfg.gain is not None else 1.0)
         held = 0
@@ -265,13 +254,13 @@ class ContinuousController:
             if self.norm() < self.tolerance:
                 held += 1
                 if held > cfg.latency and self.drift is None:
-                    self._end("converged", f"|omega| = {self.norm():.3g} < "
+                    self.end("converged", f"|omega| = {self.norm():.3g} < "
                               f"{self.tolerance:.3g}")
                     return
             else:
                 held = 0
             if self.norm() > cfg.divergence_factor * self.omega0:
-                self._end("diverged", f"|omega| = {self.norm():.3g}, over "
+                self.end("diverged", f"|omega| = {self.norm():.3g}, over "
                           f"{cfg.divergence_factor:g} times the start's")
                 return
             if self._stale(jac):
@@ -323,7 +312,7 @@ class ContinuousController:
             step = np.clip(step, -self.step_limit, self.step_limit)
             yield from self._move_by(step, "frame", "settle")
             omega = yield from self._mean_at_rest(frames, None)
-        self._end("converged", f"{reason}; then {self.config.settle_moves} averaging moves "
+        self.end("converged", f"{reason}; then {self.config.settle_moves} averaging moves "
                   f"of {frames} frames each (|omega| within {noise.OFF_FLOOR:g} x the noise "
                   f"of the mean {floor:.3g})")
 
@@ -345,7 +334,7 @@ class ContinuousController:
     def _stale(self, jac: np.ndarray) -> bool:
         """Whether to calibrate again: repeated rejected updates, or an ill-conditioned
         estimate."""
-        return self.rejected >= 3 or \
+        return self.secant.rejected >= 3 or \
             bool(np.linalg.cond(jac * self.perturbation) > self.config.condition_max)
 
     def _velocity(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:
@@ -394,29 +383,9 @@ class ContinuousController:
                 (self.drift is None or elapsed < WINDOW):
             return None
         self._anchor = (self.last.omega, now)
-        change = self.last.omega - before
-        residual = change - jac @ step
-        if self.drift is not None:
-            residual = residual - self.drift * elapsed
-            size = max(float(np.linalg.norm(change)), float(np.linalg.norm(self.drift))
-                       * elapsed)
-        else:
-            size = float(np.linalg.norm(change))
-            if float(unit @ unit) < 1e-6 or \
-                    np.linalg.norm(jac @ step) < noise.NOISE_MARGIN * self.noise_norm:
-                return None
-        if np.linalg.norm(residual) > REJECT_RATIO * size:
-            self.rejected += 1
-            return None
-        self.rejected = 0
-        if self.drift is None:
-            jac += secant_correction(residual, step, scale)
-            return -1
-        # a second of the target's motion weighs as a perturbation size of the robot's
-        d_jac, d_drift = dynamic_secant(residual, step, scale, elapsed)
-        jac += d_jac
-        self.drift += d_drift
-        return -1
+        rows = np.arange(self.last.omega.size)
+        return self.secant.update(jac, self.last.omega - before, step, rows, self.noise_norm,
+                                  elapsed)
 
     def _precise_frames(self) -> int:
         """Frames to average for a precise measurement at rest, as look-then-move."""
@@ -435,14 +404,15 @@ class ContinuousController:
 
     def _mean_at_rest(self, frames: int,
                       axis: int | None) -> Generator[Move, None, np.ndarray]:
-        """The mean omega of the frame in hand and ``frames - 1`` more taken at rest (the
-        robot is at rest and the frame in hand was exposed at rest)."""
-        samples = [self.last.omega]
+        """The mean omega (:func:`~uvs.servo.averaging.mean_at_rest`) of the frame in hand and
+        ``frames - 1`` more taken at rest (the robot is at rest and the frame in hand was
+        exposed at rest; a lost frame ends the run)."""
+        taken = [self.last]
         for _ in range(frames - 1):
             yield from self._frame(np.zeros(self.actuators.count), "pulse", axis=axis,
                                    note="averaged at rest")
-            samples.append(self.last.omega)
-        return np.mean(samples, axis=0)
+            taken.append(self.last)
+        return mean_at_rest(taken).omega
 
     def _pulses(self, scale: float | None = None) -> Iterator[Move]:
         """The calibration sweep in time: each axis in turn moved by its perturbation size in

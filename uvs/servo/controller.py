@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from uvs.layout import FeatureLayout
-from uvs.records import Actuators, Measurement, Move, Outcome
+from uvs.records import Actuators, Measurement, Move
 from uvs.servo.config import ServoConfig
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
@@ -41,7 +41,6 @@ class Controller(ServoLoop):
         self.fixation = Fixation(tuple(fix) if fix else (), calibrated_camera)
         self.set_fixation_axes(self.fixation.candidates[:2])
         self.method = LOOK_THEN_MOVE[config.method]
-        self.outcome: Outcome | None = None
 
     def run(self) -> Iterator[Move]:
         """Yield every move until the run ends; then :attr:`outcome` says how.
@@ -63,5 +62,4 @@ class Controller(ServoLoop):
             except Settle as reached:
                 yield from settle(self, self.fixation, reached.reason)
         except Stop as stop:
-            self.outcome = Outcome(stop.status, stop.reason, self.moves, self.norm(),
-                                   self.best_norm, self.best_move, self.frames)
+            self.end(stop.status, stop.reason)

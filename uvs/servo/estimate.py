@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from uvs.servo.noise import NOISE_MARGIN
+
 REJECT_RATIO = 5.0  # a secant update whose residual is this many times its change: not made
 
 
@@ -36,3 +38,48 @@ def dynamic_secant(residual: np.ndarray, step: np.ndarray, scale: np.ndarray,
     unit = step / scale
     weight = float(unit @ unit) + time ** 2
     return np.outer(residual, unit / scale) / weight, residual * (time / weight)
+
+
+class Secant:
+    """Broyden's update after a motion, with its guards, for both timings: in axis units
+    normalised by ``scale`` (the perturbation sizes). A motion too small to carry information,
+    or whose predicted effect would be lost in the measurement noise, is not used; one whose
+    residual is more than ``REJECT_RATIO`` times the observed change (or, tracking, the target's
+    own motion over the same time) is rejected and counted in :attr:`rejected`.
+
+    ``drift``, where the target's own motion is estimated, is its term of omega per unit of
+    time (one move look-then-move, one second in time), updated in place with the Jacobian by
+    the dynamic update; a unit of time weighs as one perturbation size of motion."""
+
+    def __init__(self, scale: np.ndarray, drift: np.ndarray | None = None):
+        self.scale, self.drift = scale, drift
+        self.rejected = 0  # rejections in a row
+
+    def update(self, jac: np.ndarray, change: np.ndarray, step: np.ndarray, rows: np.ndarray,
+               noise_norm: float, elapsed: float = 1.0) -> int | None:
+        """Correct ``jac`` (in place) after ``step`` changed omega by ``change`` in ``elapsed``
+        units of time, judged on ``rows``; -1 where it was corrected, else None."""
+        drift = self.drift
+        if drift is None:
+            unit = step / self.scale
+            if float(unit @ unit) < 1e-6:
+                return None
+            if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * noise_norm:
+                return None  # the motion's effect would be lost in the measurement noise
+            residual = change - jac @ step
+            size = float(np.linalg.norm(change[rows]))
+        else:
+            residual = change - jac @ step - drift * elapsed
+            size = max(float(np.linalg.norm(change[rows])),
+                       float(np.linalg.norm(drift[rows])) * elapsed)
+        if np.linalg.norm(residual[rows]) > REJECT_RATIO * size:
+            self.rejected += 1
+            return None
+        self.rejected = 0
+        if drift is None:
+            jac += secant_correction(residual, step, self.scale)
+        else:
+            d_jac, d_drift = dynamic_secant(residual, step, self.scale, elapsed)
+            jac += d_jac
+            drift += d_drift
+        return -1

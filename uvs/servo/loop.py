@@ -20,6 +20,7 @@ from uvs.servo import noise
 from uvs.servo.averaging import mean_of_frames
 from uvs.servo.config import ServoConfig
 from uvs.servo.limits import StepLimits
+from uvs.servo.progress import Progress
 from uvs.servo.redundancy import avoid_limits
 from uvs.servo.stopping import StallRule, Stop, check_end, limiting
 from uvs.servo.visibility import Band, Clearance, Extents, keep_in_view, reach
@@ -31,7 +32,7 @@ COAST_MARGIN = 1.5
 Update = Callable[[Measurement], "int | None"]
 
 
-class ServoLoop:
+class ServoLoop(Progress):
     """Moves, measurements and records of one run, and the state every method shares."""
 
     def __init__(self, measure: Callable[[], Measurement],
@@ -39,6 +40,7 @@ class ServoLoop:
                  actuators: Actuators, config: ServoConfig,
                  layout: FeatureLayout | None = None,
                  joints: Callable[[], np.ndarray] | None = None):
+        super().__init__()
         self._measure, self._actuate = measure, actuate
         self._joints = joints  # an arm's joint readings (what its controller reports)
         self.joint_limits = None if actuators.limits is None \
@@ -50,16 +52,12 @@ class ServoLoop:
         self.fixation_axes: tuple[int, ...] = ()
         self.axes = tuple(range(actuators.count))  # the servoed actuators
         self.rows = np.zeros(0, int)  # the servoed rows of omega
-        self.moves = 0
-        self.frames = 0  # camera frames measured after moves (several at rest when averaging)
         self.last_frames = 1  # frames averaged in :attr:`last`
         self.jacobian: np.ndarray | None = None
         # the target's own motion term of omega per move, where the method estimates it
         # (broyden with target_motion: estimate): deliberate moves' columns are taken net of it
         self.drift: np.ndarray | None = None
-        self.last = Measurement(omega=np.zeros(0))
         self.omega0 = 1.0
-        self.best_norm, self.best_move = np.inf, 0  # the best |omega| of any move
         self._stall = StallRule(config)
         self._lost = 0
         self.noise = np.zeros(0)
@@ -142,9 +140,6 @@ class ServoLoop:
         yield  # a generator that makes no move
 
     # -- moving --------------------------------------------------------------------------
-    def norm(self) -> float:
-        return float(np.linalg.norm(self.last.omega))
-
     def precise_frames(self) -> int:
         """Frames to average for a precise measurement at rest (:func:`noise.precise_frames`)."""
         return noise.precise_frames(self.noise_norm, self.config.tolerance, self.config.frames)
@@ -182,8 +177,7 @@ class ServoLoop:
         updated = update(meas) if update is not None else None
         self.last = meas
         norm = self.norm()
-        if norm < self.best_norm:
-            self.best_norm, self.best_move = norm, self.moves
+        self.seen(norm)
         yield self.record(command, kind, axis, meas.omega, updated, note, frames)
         check_end(self, norm)
         return meas
@@ -280,7 +274,7 @@ class ServoLoop:
         return float(max(np.max(clear.sizes / np.maximum(self.estimated_sizes, 1e-9)) - 1.0,
                          0.0))
 
-    def keep_in_view(self, command: np.ndarray, jac: np.ndarray | None,
+    def in_view(self, command: np.ndarray, jac: np.ndarray | None,
                      fixing: np.ndarray | None = None) -> np.ndarray:
         """``command`` shortened or bent so that no landmark is predicted to leave the image's
         inner band (:mod:`uvs.servo.visibility`), from ``jac`` (rows, servoed axes) and, with

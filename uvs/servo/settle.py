@@ -44,7 +44,7 @@ def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
             step = step * noise.settle_gain(k)
             k += 1
         cmd, _ = fixation.step_command(loop, loop.limit(step), jac)
-        yield from loop.move(loop.keep_in_view(cmd, jac, fixation.columns), "step",
+        yield from loop.move(loop.in_view(cmd, jac, fixation.columns), "step",
                              note="settle", frames=frames)
         loop.end_cycle()
     raise Stop("converged", f"{reason}; then {loop.config.settle_moves} averaging moves of "

@@ -13,7 +13,7 @@ from uvs.servo.config import ServoConfig
 from uvs.servo.limits import StepLimits
 
 
-class ServoLoop(Protocol):
+class LoopState(Protocol):
     """What the rules read of the move loop (:class:`uvs.servo.loop.ServoLoop`)."""
 
     config: ServoConfig
@@ -59,7 +59,7 @@ def rising(norms: list[float], best: float) -> bool:
     return float(np.mean(np.diff(norms) > 0)) >= 0.75
 
 
-def check_end(loop: ServoLoop, norm: float) -> None:
+def check_end(loop: LoopState, norm: float) -> None:
     """The stopping rules after every measured move of |omega| = ``norm``: converged (or,
     with measured noise, at the noise floor: settle first), or diverged past
     ``divergence.factor``."""
@@ -86,7 +86,7 @@ class StallRule:
         self.norms: deque[float] = deque(maxlen=config.divergence_cycles)
         self.stalled = 0  # cycles since the last new best
 
-    def end_cycle(self, loop: ServoLoop) -> None:
+    def end_cycle(self, loop: LoopState) -> None:
         norm = loop.norm()
         self.norms.append(norm)
         if norm < self.best * (1.0 - 1e-3):
@@ -105,7 +105,7 @@ class StallRule:
                    + limiting(loop))
 
 
-def limiting(loop: ServoLoop) -> str:
+def limiting(loop: LoopState) -> str:
     """What the controller can tell about what limits the precision here: the measured
     noise floor, the estimated Jacobian's conditioning on the servoed rows (axis units
     scaled by the perturbation sizes) and step limits held at their floor."""

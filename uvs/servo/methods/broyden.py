@@ -10,10 +10,9 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from uvs.records import Measurement, Move
-from uvs.servo.estimate import REJECT_RATIO, dynamic_secant, secant_correction
+from uvs.servo.estimate import Secant
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
-from uvs.servo.noise import NOISE_MARGIN
 from uvs.servo.sweep import calibrate, error_scale, perturbation_size
 
 
@@ -35,72 +34,16 @@ STALL_RECALIBRATE = 10  # cycles without a new best |omega| before a fresh sweep
 STALE = 1.0
 
 
-class Drift:
-    """The target's own motion term ``b`` of omega, per move: a move ``s`` changes omega by
-    ``J s + b``. Estimated with the Jacobian by one secant update of the augmented ``[J, b]``
-    against the augmented step ``[s / scale, TIME]``: the residual is shared between them in
-    proportion, so that a small move's residual goes to ``b`` (the target moved) and a large
-    one's mostly to ``J``. Blind: the controller knows it makes one move per frame."""
+def updater(c: ServoLoop, secant: Secant, jac: np.ndarray, step: np.ndarray,
+            before: np.ndarray, fixing: np.ndarray | float) -> Callable[[Measurement], int | None]:
+    """The secant update of ``jac`` (in place) once the step's measurement comes, one move of
+    time after ``before``: ``fixing`` is the predicted change caused by the fixation part of the
+    move, taken out first."""
 
-    TIME = 1.0  # the weight of one move of time against a step of one perturbation size
+    def update(meas: Measurement) -> int | None:
+        return secant.update(jac, meas.omega - before - fixing, step, c.rows, c.noise_norm)
 
-    def __init__(self, rows: int):
-        self.b = np.zeros(rows)
-
-
-class Secant:
-    """Broyden's update after a step, with its guards: in axis units normalised by ``scale``
-    (the perturbation sizes); a move too small to carry information, or whose effect would be
-    lost in the noise, is not used; one whose observed change disagrees with the prediction by
-    more than ``REJECT_RATIO`` times the change itself is rejected and counted."""
-
-    def __init__(self, scale: np.ndarray, drift: Drift | None = None):
-        self.scale = scale
-        self.drift = drift
-        self.rejected = 0  # rejections in a row
-
-    def updater(self, c: ServoLoop, jac: np.ndarray, step: np.ndarray, before: np.ndarray,
-                fixing: np.ndarray | float) -> Callable[[Measurement], int | None]:
-        """The update of ``jac`` (in place) once the step's measurement comes: ``fixing`` is
-        the predicted change caused by the fixation part of the move, taken out first."""
-        rows = c.rows
-
-        def update(meas: Measurement) -> int | None:
-            change = meas.omega - before - fixing  # the servo axes' part of the change
-            unit = step / self.scale
-            if self.drift is not None:
-                return self._dynamic(c, jac, change, step)
-            if float(unit @ unit) < 1e-6:
-                return None
-            if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * c.noise_norm:
-                return None  # the move's effect would be lost in the measurement noise
-            residual = change - jac @ step
-            if np.linalg.norm(residual[rows]) > REJECT_RATIO * np.linalg.norm(change[rows]):
-                self.rejected += 1
-                return None
-            self.rejected = 0
-            jac[:] += secant_correction(residual, step, self.scale)
-            return -1
-
-        return update
-
-    def _dynamic(self, c: ServoLoop, jac: np.ndarray, change: np.ndarray,
-                 step: np.ndarray) -> int | None:
-        """The dynamic update of ``jac`` and the drift (:class:`Drift`), with the same
-        rejection of a residual out of all proportion to the change."""
-        drift = self.drift
-        assert drift is not None
-        residual = change - jac @ step - drift.b
-        rows = c.rows
-        if np.linalg.norm(residual[rows]) > REJECT_RATIO * max(
-                float(np.linalg.norm(change[rows])), float(np.linalg.norm(drift.b[rows]))):
-            self.rejected += 1
-            return None
-        self.rejected = 0
-        d_jac, d_drift = dynamic_secant(residual, step, self.scale, Drift.TIME)
-        jac[:] += d_jac
-        drift.b += d_drift
-        return -1
+    return update
 
 
 class Trust:
@@ -137,7 +80,8 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     Guards: the update is made in axis units normalised by the perturbation sizes (so that
     translations and rotations weigh alike); a move too small to carry information, or whose
     observed change disagrees with the prediction by more than ``REJECT_RATIO`` times the
-    change itself, is not used (:class:`Secant`); three rejections in a row, or a condition
+    change itself, is not used (:class:`~uvs.servo.estimate.Secant`); three rejections in a
+    row, or a condition
     number of the normalised Jacobian above ``condition_max``, or STALL_RECALIBRATE cycles
     without a new best |omega| trigger a fresh calibration sweep (and reset the trust factor).
     A trust factor on the step limits (:class:`Trust`) keeps a stale estimate from
@@ -145,8 +89,10 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     """
     cfg = c.config
     scale = c.perturbation[list(c.axes)]
-    drift = Drift(c.last.omega.size) if cfg.target_motion == "estimate" else None
-    c.drift = None if drift is None else drift.b  # the sweeps' columns net of it
+    # the target's own motion term of omega per move (dynamic Broyden, estimated with the
+    # Jacobian by the secant update): the sweeps' columns are taken net of it
+    drift = np.zeros(c.last.omega.size) if cfg.target_motion == "estimate" else None
+    c.drift = drift
     secant = Secant(scale, drift)
     yield from fix.fixate(c)
     jac = yield from calibrate(c, 1.0, INITIAL_SWEEP, c.precise_frames())
@@ -166,7 +112,7 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         step = trust.bound(c, c.limit(gain(c) * c.solve(jac)))
         if drift is not None:  # to where the target will be after the move: the trust
             # region bounds the correction of the error, not the following of the target
-            step = c.limit(step + c.ahead(jac, drift.b))
+            step = c.limit(step + c.ahead(jac, drift))
         excite = np.zeros(k)
         excite[turn] = sign * cfg.excitation * perturbation_size(c, c.axes[turn], jac[:, turn])
         step = c.limit(step + excite)
@@ -176,20 +122,20 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         before = c.last.omega
         rows = c.rows
         cmd, fix_part = fix.step_command(c, step, jac)
-        kept = c.keep_in_view(cmd, jac, fix.columns)
+        kept = c.in_view(cmd, jac, fix.columns)
         if kept is not cmd:  # shortened or bent to keep the landmarks in view
             cmd, step = kept, kept[list(c.axes)]
             fix_part = kept[list(c.fixation_axes)] if c.fixation_axes else fix_part
-        expected = before + jac @ step + (0.0 if drift is None else drift.b)
+        expected = before + jac @ step + (0.0 if drift is None else drift)
         predicted = float(np.linalg.norm(before[rows]) - np.linalg.norm(expected[rows]))
         fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
 
-        yield from c.move(cmd, "step", update=secant.updater(c, jac, step, before, fixing))
+        yield from c.move(cmd, "step", update=updater(c, secant, jac, step, before, fixing))
         if c.recovered:  # the step lost sight of a landmark and was undone: be more careful
             trust.lost()
         else:
             actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
             # tracking, a prediction within the target's own motion in a move is untestable
             trust.judge(predicted, actual, c.noise_norm if drift is None else
-                        max(c.noise_norm, float(np.linalg.norm(drift.b[rows]))))
+                        max(c.noise_norm, float(np.linalg.norm(drift[rows]))))
         c.end_cycle()

@@ -29,5 +29,5 @@ def calibration(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
             jac = yield from calibrate(c, sign, scale, c.precise_frames())
             sign = -sign
         cmd, _fix_part = fix.step_command(c, c.limit(c.solve(jac)), jac)
-        yield from c.move(c.keep_in_view(cmd, jac, fix.columns), "step")
+        yield from c.move(c.in_view(cmd, jac, fix.columns), "step")
         c.end_cycle()

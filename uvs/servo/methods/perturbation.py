@@ -88,7 +88,7 @@ def perturbation(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
                 speed *= 0.5
             # a probe's three moves at these speeds keep the landmarks in view
             probe_moves = c.command(3.0 * speed)
-            kept = c.keep_in_view(probe_moves, jac)
+            kept = c.in_view(probe_moves, jac)
             if kept is not probe_moves:
                 speed[:] = kept[list(c.axes)] / 3.0
         sign = -sign
