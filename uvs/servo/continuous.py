@@ -31,9 +31,9 @@ from uvs.records import Actuators, Measurement, Move, Outcome
 from uvs.servo import noise
 from uvs.servo.averaging import mean_at_rest
 from uvs.servo.config import ServoConfig
+from uvs.servo.core import ServoCore
 from uvs.servo.estimate import Secant
-from uvs.servo.limits import StepLimits, error_scale
-from uvs.servo.progress import Progress
+from uvs.servo.limits import error_scale
 
 
 class _End(Exception):
@@ -102,21 +102,17 @@ def pulse(goal: float, acceleration: float, velocity: float, period: float) -> l
         [peak * (n - i) / n for i in range(1, n + 1)]
 
 
-class ContinuousController(Progress):
+class ContinuousController(ServoCore):
     """Runs broyden in time, yielding a :class:`~uvs.records.Move` per frame (kind ``pulse``
     while calibrating, ``frame`` after, ``rest`` for the noise samples at the start)."""
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object], actuators: Actuators,
                  config: ServoConfig, layout: FeatureLayout | None = None):
-        super().__init__()
-        self._measure, self._actuate = measure, actuate
-        self.actuators, self.config, self.layout = actuators, config, layout
+        super().__init__(measure, actuate, actuators, config, layout)
         m = actuators.count
         self.period = 1.0 / config.rate
-        limits = StepLimits(actuators, config)
-        self.perturbation = limits.perturbation
-        self.step_limit = limits.current  # a look-then-move step's bound, per axis
+        limits = self.limits  # a look-then-move step's bound, per axis
         # without robot.dynamics the step limits bound a frame period's motion
         vmax = np.asarray(config.max_velocity, float) if config.max_velocity else \
             limits.current / self.period
@@ -125,12 +121,8 @@ class ContinuousController(Progress):
         self.motion = Motion(m, self.period, np.minimum(vmax, limits.current / self.period),
                              amax)
         self.delay = config.latency * self.period + 0.5 * config.exposure  # exposure to now
-        # frames sent (periods elapsed): in time, a move is a frame
-        self.jacobian: np.ndarray | None = None
-        self.drift: np.ndarray | None = None  # the target's motion term of omega per second
-        self.noise_norm = 0.0
-        self.weights: np.ndarray | None = None  # weighting by noise (as ServoLoop.weights)
-        self.tolerance = config.tolerance
+        # frames sent (periods elapsed): in time, a move is a frame; drift is the target's
+        # motion term of omega per second
         self.secant = Secant(self.perturbation)  # Broyden's update over the secant's window
         # servo.fixation: the two fixation axes hold the landmarks' centroid (the first two
         # candidates where the robot names more)
@@ -185,14 +177,8 @@ class ContinuousController(Progress):
 
     def _record(self, displacement: np.ndarray, kind: str, axis: int | None,
                 note: str, updated: int | None) -> Move:
-        jac = None if self.jacobian is None else self.jacobian.copy()
-        omega, jac = noise.unweighted(self.last.omega.copy(), jac, self.weights)
-        return Move(move=self.moves, kind=kind, command=displacement.copy(), omega=omega,
-                    step_limit=self.motion.vmax * self.period,
-                    axis=axis, jacobian=jac,
-                    jacobian_axes=tuple(range(self.actuators.count)) if jac is not None else (),
-                    updated_column=updated, note=note, time=self.now,
-                    measurement=self.last)
+        return self.record(displacement, kind, axis, self.last.omega, updated, note,
+                           step_limit=self.motion.vmax * self.period, time=self.now)
 
     # -- the run ------------------------------------------------------------------------------
     def run(self) -> Iterator[Move]:
@@ -214,18 +200,14 @@ class ContinuousController(Progress):
         self.last = first
         if self.layout is None:
             self.layout = FeatureLayout.affine_for(first.omega.size)
+        self.rows = np.arange(first.omega.size)  # every row, on every axis
         yield Move(move=0, kind="start", command=np.zeros(m), omega=first.omega.copy(),
                    step_limit=self.motion.vmax * self.period, time=0.0, measurement=first)
         assert self.layout is not None
         floor, weights = yield from noise.noise_start(
             first, self._at_rest, cfg.noise_samples, cfg.tolerance, cfg.weighting,
             self.layout.servoed_rows(cfg.fixation))
-        if weights is not None:
-            measured, self.weights = self._measure, weights
-            self._measure = lambda: noise.weighted(measured(), weights)
-            self.last = noise.weighted(self.last, weights)
-        self.noise_norm = floor.norm
-        self.tolerance = max(cfg.tolerance, 2.0 * self.noise_norm)
+        self.take_noise(floor, weights)
         self.omega0 = max(self.norm(), 1e-12)
         if self.norm() < self.tolerance:
             self.best_norm, self.best_move = self.norm(), 0
@@ -301,7 +283,7 @@ class ContinuousController(Progress):
         yield from self._pulses(1.0)  # full-sized: the error's size is the noise's now
         jac = self.jacobian
         assert jac is not None
-        frames = self._precise_frames()
+        frames = self.precise_frames()
         floor = self.noise_norm / float(np.sqrt(frames))
         omega, k = self._rest_mean, 0
         while k < self.config.settle_moves:
@@ -383,19 +365,14 @@ class ContinuousController(Progress):
                 (self.drift is None or elapsed < WINDOW):
             return None
         self._anchor = (self.last.omega, now)
-        rows = np.arange(self.last.omega.size)
-        return self.secant.update(jac, self.last.omega - before, step, rows, self.noise_norm,
-                                  elapsed)
-
-    def _precise_frames(self) -> int:
-        """Frames to average for a precise measurement at rest, as look-then-move."""
-        return noise.precise_frames(self.noise_norm, self.config.tolerance, self.config.frames)
+        return self.secant.update(jac, self.last.omega - before, step, self.rows,
+                                  self.noise_norm, elapsed)
 
     def _sweep_frames(self, jac: np.ndarray, scale: float) -> int:
         """Frames to average at rest around a sweep's pulses: with an estimate to say how
         large each pulse's effect will be, as many as bring the noise of a column's change
         (two means) to 1 / NOISE_MARGIN of the smallest; else a precise measurement's."""
-        frames = self._precise_frames()
+        frames = self.precise_frames()
         effect = np.linalg.norm(jac, axis=0) * self.perturbation * scale
         if frames <= 1 or not np.all(effect > 0):
             return frames

@@ -14,6 +14,7 @@ from collections.abc import Generator, Iterator
 import numpy as np
 
 from uvs.records import Measurement, Move
+from uvs.servo.core import ServoCore
 from uvs.servo.estimate import difference_column, secant_correction
 from uvs.servo.loop import ServoLoop
 from uvs.servo.stopping import Stop
@@ -33,7 +34,7 @@ class Fixation:
         self.columns: np.ndarray | None = None  # (rows, 2) omega per fixation axis: 6n or 8n
 
     @staticmethod
-    def error(loop: ServoLoop) -> np.ndarray:
+    def error(loop: ServoCore) -> np.ndarray:
         """(2,) mean landmark centroid displacement over the image width, from omega."""
         assert loop.layout is not None
         return loop.layout.fixation_error(loop.last.omega)
@@ -120,7 +121,7 @@ class Fixation:
             return np.zeros(loop.last.omega.size)
         return self.columns @ part
 
-    def step_command(self, loop: ServoLoop, step: np.ndarray, jac: np.ndarray,
+    def step_command(self, loop: ServoCore, step: np.ndarray, jac: np.ndarray,
                      shorten: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Full command for a servo step, with fixation folded in: the fixation axes also move
         to cancel the image motion of the fixation point that the step is predicted to cause

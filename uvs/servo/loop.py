@@ -19,20 +19,16 @@ from uvs.records import Actuators, Measurement, Move
 from uvs.servo import noise
 from uvs.servo.averaging import mean_of_frames
 from uvs.servo.config import ServoConfig
-from uvs.servo.limits import StepLimits
-from uvs.servo.progress import Progress
-from uvs.servo.redundancy import avoid_limits
+from uvs.servo.core import MoveGen, ServoCore, Update
 from uvs.servo.stopping import StallRule, Stop, check_end, limiting
 from uvs.servo.visibility import Band, Clearance, Extents, keep_in_view, reach
 
-MoveGen = Generator[Move, None, Measurement]
 # a trajectory nearing the landmarks speeds up in the image: its coasting is checked with
 # this much more motion than the last move made
 COAST_MARGIN = 1.5
-Update = Callable[[Measurement], "int | None"]
 
 
-class ServoLoop(Progress):
+class ServoLoop(ServoCore):
     """Moves, measurements and records of one run, and the state every method shares."""
 
     def __init__(self, measure: Callable[[], Measurement],
@@ -40,34 +36,9 @@ class ServoLoop(Progress):
                  actuators: Actuators, config: ServoConfig,
                  layout: FeatureLayout | None = None,
                  joints: Callable[[], np.ndarray] | None = None):
-        super().__init__()
-        self._measure, self._actuate = measure, actuate
-        self._joints = joints  # an arm's joint readings (what its controller reports)
-        self.joint_limits = None if actuators.limits is None \
-            else np.asarray(actuators.limits, float)
-        self.actuators, self.config = actuators, config
-        self.layout = layout  # None: the affine layout of the first measurement
-        self.limits = StepLimits(actuators, config)
-        self.perturbation = self.limits.perturbation
-        self.fixation_axes: tuple[int, ...] = ()
-        self.axes = tuple(range(actuators.count))  # the servoed actuators
-        self.rows = np.zeros(0, int)  # the servoed rows of omega
-        self.last_frames = 1  # frames averaged in :attr:`last`
-        self.jacobian: np.ndarray | None = None
-        # the target's own motion term of omega per move, where the method estimates it
-        # (broyden with target_motion: estimate): deliberate moves' columns are taken net of it
-        self.drift: np.ndarray | None = None
-        self.omega0 = 1.0
+        super().__init__(measure, actuate, actuators, config, layout, joints)
         self._stall = StallRule(config)
         self._lost = 0
-        self.noise = np.zeros(0)
-        self.noise_norm = 0.0
-        # weighting by noise: every measurement's omega times these once the noise is
-        # measured, so that every step, norm and update sees the weighted rows; None: as
-        # measured. Records carry omega and the Jacobian as measured.
-        self.weights: np.ndarray | None = None
-        self.tolerance = config.tolerance
-        self.settling = False
         self.recovered = False  # the last move lost a landmark and was undone
         self.band: Band | None = None  # the image's inner band, when keeping landmarks in view
         # how far the landmarks landed from their predicted image positions on the last move
@@ -79,10 +50,6 @@ class ServoLoop(Progress):
         self._view_note = ""  # what keeping the view did to the next move, for its record
         self._extents_of: tuple[Measurement, Extents] | None = None
         self._clearance_of: tuple[Measurement, Clearance] | None = None
-
-    @property
-    def step_limit(self) -> np.ndarray:
-        return self.limits.current
 
     # -- the start -----------------------------------------------------------------------
     def begin(self) -> Measurement:
@@ -120,33 +87,33 @@ class ServoLoop(Progress):
         """
         cfg = self.config
         assert self.layout is not None
-        start = noise.noise_start(first, self._at_rest, cfg.noise_samples, cfg.tolerance,
+        start = noise.noise_start(first, self._sample, cfg.noise_samples, cfg.tolerance,
                                   cfg.weighting, self.layout.servoed_rows(cfg.fixation))
         try:  # no move is made: measured where the camera is
             next(start)
             raise AssertionError("a look-then-move noise sample moved")
         except StopIteration as done:
             floor, weights = done.value
-        if weights is not None:
-            measured, self.weights = self._measure, weights
-            self._measure = lambda: noise.weighted(measured(), weights)
-            self.last = noise.weighted(self.last, weights)
-        self.noise, self.noise_norm = floor.per_entry, floor.norm
-        self.tolerance = max(self.config.tolerance, 2.0 * self.noise_norm)
+        self.take_noise(floor, weights)
 
-    def _at_rest(self) -> Generator[Move, None, Measurement]:
+    def _sample(self) -> Generator[Move, None, Measurement]:
         """A measurement where the camera is, no move made (a noise sample)."""
         return self._measure()
         yield  # a generator that makes no move
 
-    # -- moving --------------------------------------------------------------------------
-    def precise_frames(self) -> int:
-        """Frames to average for a precise measurement at rest (:func:`noise.precise_frames`)."""
-        return noise.precise_frames(self.noise_norm, self.config.tolerance, self.config.frames)
+    # -- moving: the protocol (uvs.servo.core) in look-then-move ----------------------------
+    def displace(self, command: np.ndarray, kind: str, axis: int | None = None,
+                 update: Update | None = None, frames: int = 1, note: str = "") -> MoveGen:
+        """One blocking move and its measurement (:meth:`move`)."""
+        return self.move(command, kind, axis, update, note, frames)
 
-    def floor(self) -> float:
-        """The measurement noise in |omega| of :attr:`last` (its frames averaged)."""
-        return self.noise_norm / float(np.sqrt(self.last_frames))
+    def at_rest(self, frames: int) -> MoveGen:
+        """A zero move averaging ``frames`` (:meth:`rest`)."""
+        return self.rest(frames)
+
+    def clock(self) -> float:
+        """Moves made: the target's own motion term is per move."""
+        return float(self.moves)
 
     def move(self, command: np.ndarray, kind: str, axis: int | None = None,
              update: Update | None = None, note: str = "", frames: int = 1) -> MoveGen:
@@ -208,15 +175,6 @@ class ServoLoop(Progress):
             raise Stop("lost", f"move {self.moves}: {back.reason} (undo failed)")
         self.last, self.recovered, self.last_frames = back, True, 1
         return back
-
-    def record(self, command, kind, axis, omega, updated, note, frames: int = 1) -> Move:
-        jac = None if self.jacobian is None else self.jacobian.copy()
-        omega, jac = noise.unweighted(omega, jac, self.weights)
-        axes = self.axes if jac is not None else ()
-        return Move(move=self.moves, kind=kind, command=command.copy(), omega=omega.copy(),
-                    step_limit=self.step_limit.copy(), axis=axis, jacobian=jac,
-                    jacobian_axes=axes, updated_column=updated, note=note, frames=frames,
-                    measurement=self.last)
 
     @property
     def stalled_cycles(self) -> int:
@@ -367,43 +325,8 @@ class ServoLoop(Progress):
         return kept
 
     # -- shared pieces of the methods ----------------------------------------------------
-    def command(self, values: np.ndarray, axes: tuple[int, ...] | None = None) -> np.ndarray:
-        """Full actuator command with ``values`` on ``axes`` (default: the servoed axes)."""
-        out = np.zeros(self.actuators.count)
-        out[list(self.axes if axes is None else axes)] = values
-        return out
-
-    def limit(self, step: np.ndarray, axes: tuple[int, ...] | None = None) -> np.ndarray:
-        """Scale a step uniformly so that no axis exceeds its step limit (keeps its direction)."""
-        return self.limits.clip(step, self.axes if axes is None else axes)
-
-    def adapt(self, axis: int, column: np.ndarray) -> None:
-        """Adaptive step limits from an axis' estimated column."""
-        self.limits.adapt(axis, float(np.linalg.norm(column[self.rows])))
-
     def ahead(self, jac: np.ndarray, drift: np.ndarray) -> np.ndarray:
         """The servoed axes' motion that cancels omega's change ``drift`` (the target's own
         motion in one move): ``-pinv(L) drift`` on the servoed rows, damped as :meth:`solve`."""
         scale = self.perturbation[list(self.axes)]
         return noise.solve(jac[self.rows], drift[self.rows], scale, self.noise_norm)
-
-    def solve(self, jac: np.ndarray, damping: float | None = None,
-              shrink: bool = False) -> np.ndarray:
-        """``-pinv(L) omega`` on the servoed rows, damped by ``damping`` (default: with
-        ``damping: frame`` the single-frame measured noise, with ``measured`` the noise of
-        :attr:`last`, its frames averaged) or with ``shrink`` shrunk by each direction's
-        signal-to-noise ratio (:func:`uvs.servo.noise.solve`); on a redundant arm with
-        ``joint_limits: avoid`` plus the motion away from nearby joint limits in the
-        estimate's null space."""
-        scale = self.perturbation[list(self.axes)]
-        if damping is None:
-            damping = self.floor() if self.config.damping == "measured" else self.noise_norm
-        step = noise.solve(jac[self.rows], self.last.omega[self.rows], scale, damping, shrink)
-        limits = self.joint_limits
-        if self.config.joint_limits == "avoid" and limits is not None \
-                and self._joints is not None:
-            axes = list(self.axes)
-            step = step + avoid_limits(jac[self.rows], scale, self._joints()[axes],
-                                       limits[axes],
-                                       self.step_limit[axes], 6 - len(self.fixation_axes))
-        return step

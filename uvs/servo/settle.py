@@ -9,15 +9,15 @@ import numpy as np
 
 from uvs.records import Move
 from uvs.servo import noise
+from uvs.servo.core import ServoCore
 from uvs.servo.fixation import Fixation
-from uvs.servo.loop import ServoLoop
 from uvs.servo.stopping import Stop
 from uvs.servo.sweep import calibrate
 
 OFF_FLOOR = noise.OFF_FLOOR  # an averaged |omega| this many times its own noise is corrected
 
 
-def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
+def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
     """At the single-frame noise floor: a fresh calibration sweep of averaged measurements,
     then steps measured by averaging frames at rest (``precise_frames``).
 
@@ -27,7 +27,8 @@ def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
     the camera ends at the average of the last corrections; with ``damping: measured`` those
     steps shrink each direction by its signal-to-noise ratio instead of damping it, so that a
     direction a move barely changes is still corrected. Fixation is folded into each step. The
-    stall rule still applies."""
+    stall rule still applies. Written once on the move-and-measure protocol
+    (:mod:`uvs.servo.core`): both timings settle by it."""
     loop.settling = True
     assert loop.jacobian is not None
     frames = loop.precise_frames()
@@ -44,8 +45,8 @@ def settle(loop: ServoLoop, fixation: Fixation, reason: str) -> Iterator[Move]:
             step = step * noise.settle_gain(k)
             k += 1
         cmd, _ = fixation.step_command(loop, loop.limit(step), jac)
-        yield from loop.move(loop.in_view(cmd, jac, fixation.columns), "step",
-                             note="settle", frames=frames)
+        yield from loop.displace(loop.in_view(cmd, jac, fixation.columns), "step",
+                                 note="settle", frames=frames)
         loop.end_cycle()
     raise Stop("converged", f"{reason}; then {loop.config.settle_moves} averaging moves of "
                f"{frames} frames each (|omega| within {OFF_FLOOR:g} x the noise of the mean "

@@ -9,17 +9,17 @@ import numpy as np
 
 from uvs.records import Measurement, Move
 from uvs.servo import limits
+from uvs.servo.core import ServoCore
 from uvs.servo.estimate import difference_column
-from uvs.servo.loop import ServoLoop
 from uvs.servo.noise import NOISE_MARGIN
 
 
-def error_scale(loop: ServoLoop) -> float:
+def error_scale(loop: ServoCore) -> float:
     """Fraction by which perturbations shrink: the remaining error, within limits."""
     return limits.error_scale(loop.norm(), loop.omega0, loop.config.min_perturbation)
 
 
-def perturbation_size(loop: ServoLoop, axis: int, column: np.ndarray | None = None,
+def perturbation_size(loop: ServoCore, axis: int, column: np.ndarray | None = None,
                       fraction: float = 0.3) -> float:
     """Size of a deliberate move along ``axis`` that follows the remaining error.
 
@@ -43,7 +43,7 @@ def perturbation_size(loop: ServoLoop, axis: int, column: np.ndarray | None = No
     return min(max(size, floor), spec_size)
 
 
-def calibrate(loop: ServoLoop, sign: float = 1.0, scale: float = 1.0,
+def calibrate(loop: ServoCore, sign: float = 1.0, scale: float = 1.0,
               frames: int = 1) -> Generator[Move, None, np.ndarray]:
     """Deliberate moves along each servoed axis in turn; returns the (rows, k) Jacobian.
 
@@ -55,29 +55,34 @@ def calibrate(loop: ServoLoop, sign: float = 1.0, scale: float = 1.0,
     the camera within a third of the last move of its start.
 
     ``frames`` > 1 averages that many frames at rest for every measurement of the sweep (the
-    first one too, by a zero move where the last measurement averaged fewer): the noise of a
-    column falls by sqrt(frames), so the moves that stand out of it are that much smaller.
+    first one too, where the last measurement averaged fewer): the noise of a column falls by
+    sqrt(frames), so the moves that stand out of it are that much smaller. Written once on the
+    move-and-measure protocol (:mod:`uvs.servo.core`): each move is a displacement from rest
+    to rest in either timing, and the target's own motion (:attr:`drift`, per unit of the
+    timing's clock) over it is taken off the change.
     """
     n = loop.last.omega.size
     jac = np.zeros((n, len(loop.axes))) if loop.jacobian is None else loop.jacobian.copy()
     loop.jacobian = jac
     if loop.last_frames < frames:
-        yield from loop.rest(frames)
+        yield from loop.at_rest(frames)
     for col, j in enumerate(loop.axes):
         delta = loop.deliberate(j, sign * loop.perturbation[j] * scale, jac[:, col])
         total = 0.0
         while True:
-            before = loop.last.omega
+            before, since = loop.last.omega, loop.clock()
             total += delta
 
-            def update(meas: Measurement, col=col, j=j, delta=delta, before=before) -> int:
-                after = meas.omega if loop.drift is None else meas.omega - loop.drift
+            def update(meas: Measurement, col=col, j=j, delta=delta, before=before,
+                       since=since) -> int:
+                after = meas.omega if loop.drift is None else \
+                    meas.omega - loop.drift * (loop.clock() - since)
                 jac[:, col] = difference_column(after, before, delta)
                 return j
 
             cmd = np.zeros(loop.actuators.count)
             cmd[j] = delta
-            yield from loop.move(cmd, "calibration", axis=j, update=update, frames=frames)
+            yield from loop.displace(cmd, "calibration", axis=j, update=update, frames=frames)
             effect = float(np.linalg.norm((loop.last.omega - before)[loop.rows]))
             if effect >= NOISE_MARGIN * loop.floor() \
                     or abs(total - 2 * delta) > loop.step_limit[j]:
