@@ -162,7 +162,7 @@ def test_the_estimates_in_time_find_a_linear_plants_columns(continuous, method):
             assert np.allclose(m.jacobian[:, j], true[:, j], rtol=1e-6, atol=1e-9), j
     else:
         sweeps = [i for i, m in enumerate(moves[1:]) if m.kind == "frame" and
-                  moves[i].kind == "pulse"]  # the first frame after each sweep
+                  moves[i].kind == "calibration"]  # the first frame after each sweep
         assert len(sweeps) >= 3
         for i in sweeps:
             assert np.allclose(moves[i + 1].jacobian, true, rtol=1e-6, atol=1e-9)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from uvs.ramp import ramp_displacement, ramp_end
 from uvs.records import Measurement
 
 
@@ -39,15 +40,15 @@ class TimedWorld:
 
     def actuate(self, command: np.ndarray) -> np.ndarray:
         """One frame period following the velocity ``command`` (reached within the limits by
-        the period's end, linearly), the frame exposed on the way; the displacement made."""
+        the period's end, linearly: :mod:`uvs.ramp`), the frame exposed on the way;
+        the displacement made."""
         start = self.velocity
-        end = start + np.clip(np.clip(command, -self.vmax, self.vmax) - start,
-                              -self.amax * self.period, self.amax * self.period)
+        end = ramp_end(start, command, self.vmax, self.amax, self.period)
         p = self.period
         mid = p - 0.5 * self.exposure  # the exposure's middle, from the period's start
 
         def made(t: float) -> np.ndarray:
-            return start * t + (end - start) * t * t / (2.0 * p)
+            return ramp_displacement(start, end, 0.0, t, p)
 
         first = made(mid)
         self._advance(first, mid)

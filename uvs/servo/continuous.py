@@ -27,13 +27,17 @@ import numpy as np
 
 from uvs.layout import FeatureLayout
 from uvs.ramp import ramp_displacement, ramp_end
-from uvs.records import Actuators, Measurement, Move, Outcome
+from uvs.records import Actuators, Measurement, Move
 from uvs.servo import noise
 from uvs.servo.averaging import mean_at_rest
 from uvs.servo.config import ServoConfig
-from uvs.servo.core import ServoCore
+from uvs.servo.core import MoveGen, ServoCore, Update
 from uvs.servo.estimate import Secant
+from uvs.servo.fixation import Fixation
 from uvs.servo.limits import error_scale
+from uvs.servo.settle import settle
+from uvs.servo.stopping import Stop
+from uvs.servo.sweep import calibrate
 
 
 class _End(Exception):
@@ -103,8 +107,17 @@ def pulse(goal: float, acceleration: float, velocity: float, period: float) -> l
 
 
 class ContinuousController(ServoCore):
-    """Runs broyden in time, yielding a :class:`~uvs.records.Move` per frame (kind ``pulse``
-    while calibrating, ``frame`` after, ``rest`` for the noise samples at the start)."""
+    """Runs broyden in time, yielding a :class:`~uvs.records.Move` per frame (kind
+    ``calibration`` while sweeping, ``frame`` after, ``rest`` at rest: the noise samples at the
+    start, coming to rest, averaging). It stands on the servo core (:mod:`uvs.servo.core`): a
+    displacement is a velocity profile from rest to rest, a mean at rest is of frames exposed at
+    rest; it keeps only its per-frame law and its secant window."""
+
+    # its sweeps average as many frames as make each column's change stand NOISE_MARGIN times
+    # out of the noise of the means (sweep_frames); doubling back besides cost broyden 25%
+    # more frames at 0.5 px on 12 fig3a-continuous starts (median 1962 -> 2444), the same
+    # success
+    redo_in_noise = False
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object], actuators: Actuators,
@@ -156,17 +169,18 @@ class ContinuousController(ServoCore):
         if not meas or not np.all(np.isfinite(meas.omega)):
             self.last = meas if meas else Measurement(np.full_like(self.last.omega, np.nan),
                                                       ok=False, reason=meas.reason)
-            yield self._record(displacement, kind, axis, meas.reason or "omega not finite", None)
+            yield self._record(displacement, kind, axis, meas.reason or "omega not finite",
+                               None)
             self.end("lost" if not meas else "diverged",
                       f"frame {self.frames}: {meas.reason or 'omega not finite'}", float("nan"))
             raise _End
-        self.last = meas
+        self.last, self.last_frames = meas, 1
         self._seen(meas)
         self.seen(self.norm())
-        updated = self._learn() if learn else (axis if kind == "pulse" else None)
+        updated = self._learn() if learn else (axis if kind == "calibration" else None)
         yield self._record(displacement, kind, axis, note, updated)
 
-    def _at_rest(self) -> Generator[Move, None, Measurement]:
+    def _sample(self) -> Generator[Move, None, Measurement]:
         """A frame period held still, its frame a noise sample (a lost frame ends the run)."""
         yield from self._frame(np.zeros(self.actuators.count), "rest",
                                note="noise sample at rest")
@@ -180,12 +194,44 @@ class ContinuousController(ServoCore):
         return self.record(displacement, kind, axis, self.last.omega, updated, note,
                            step_limit=self.motion.vmax * self.period, time=self.now)
 
+    # -- the protocol (uvs.servo.core) in time ------------------------------------------------
+    def displace(self, command: np.ndarray, kind: str, axis: int | None = None,
+                 update: Update | None = None, frames: int = 1, note: str = "") -> MoveGen:
+        """From rest to rest by a velocity profile within the limits (:meth:`_move_by`), then
+        the mean of ``frames`` frames exposed at rest."""
+        yield from self._move_by(command, kind, note, axis)
+        meas = yield from self._rest_mean(frames, kind, axis)
+        if update is not None:
+            update(meas)
+        return meas
+
+    def at_rest(self, frames: int) -> MoveGen:
+        return self._rest_mean(frames, "rest", None)
+
+    def clock(self) -> float:
+        """When the frame in hand was exposed: the target's motion term is per second."""
+        return self.exposed()
+
+    def _rest_mean(self, frames: int, kind: str, axis: int | None) -> MoveGen:
+        """Come to rest; the mean (:func:`~uvs.servo.averaging.mean_at_rest`) of the frame
+        then in hand, exposed at rest, and ``frames - 1`` more (a lost frame ends the run)."""
+        yield from self._halt(axis, kind=kind)
+        taken = [self.last]
+        for _ in range(frames - 1):
+            yield from self._frame(np.zeros(self.actuators.count), kind, axis=axis,
+                                   note="averaged at rest")
+            taken.append(self.last)
+        self.last, self.last_frames = mean_at_rest(taken), len(taken)
+        return self.last
+
     # -- the run ------------------------------------------------------------------------------
     def run(self) -> Iterator[Move]:
         try:
             yield from self._run()
         except _End:
             pass
+        except Stop as stop:
+            self.end(stop.status, stop.reason)
         if self.outcome is None:  # pragma: no cover - every path sets it
             self.end("interrupted", "")
 
@@ -194,18 +240,17 @@ class ContinuousController(ServoCore):
         m = self.actuators.count
         first = self._measure()
         if not first:
-            self.outcome = Outcome("lost", f"before the first frame: {first.reason}", 0,
-                                   float("nan"))
+            self.end("lost", f"before the first frame: {first.reason}", float("nan"))
             return
         self.last = first
         if self.layout is None:
             self.layout = FeatureLayout.affine_for(first.omega.size)
         self.rows = np.arange(first.omega.size)  # every row, on every axis
-        yield Move(move=0, kind="start", command=np.zeros(m), omega=first.omega.copy(),
-                   step_limit=self.motion.vmax * self.period, time=0.0, measurement=first)
+        yield self.record(np.zeros(m), "start", None, first.omega, None, "",
+                          step_limit=self.motion.vmax * self.period, time=0.0)
         assert self.layout is not None
         floor, weights = yield from noise.noise_start(
-            first, self._at_rest, cfg.noise_samples, cfg.tolerance, cfg.weighting,
+            first, self._sample, cfg.noise_samples, cfg.tolerance, cfg.weighting,
             self.layout.servoed_rows(cfg.fixation))
         self.take_noise(floor, weights)
         self.omega0 = max(self.norm(), 1e-12)
@@ -230,9 +275,9 @@ class ContinuousController(ServoCore):
                     + (0.0 if self.drift is None else self.drift * (self.now - seen))
             yield from self._frame(self._command(jac, omega, gain), "frame", learn=True)
             if self.norm() < self.tolerance and self.noise_norm > 0 and self.drift is None \
-                    and cfg.settle_moves > 0:
-                yield from self._settle()
-                return
+                    and cfg.settle_moves > 0:  # as look-then-move: average the rest out
+                yield from settle(self, Fixation(()), f"|omega| = {self.norm():.3g} < "
+                                  f"tolerance {self.tolerance:.3g} (the measured noise floor)")
             if self.norm() < self.tolerance:
                 held += 1
                 if held > cfg.latency and self.drift is None:
@@ -249,16 +294,20 @@ class ContinuousController(ServoCore):
                 yield from self._begin()
 
     # -- at the noise floor -------------------------------------------------------------------
-    def _halt(self, axis: int | None = None, note: str = "coming to rest") -> Iterator[Move]:
+    def _halt(self, axis: int | None = None, note: str = "coming to rest",
+              kind: str = "rest") -> Iterator[Move]:
         """Come to rest, and wait for a frame exposed at rest."""
         m = self.actuators.count
         while np.any(self.motion.velocity) or \
                 np.any(self.motion.between(self.exposed(), self.now)):
-            yield from self._frame(np.zeros(m), "pulse", axis=axis, note=note)
+            yield from self._frame(np.zeros(m), kind, axis=axis, note=note)
 
-    def _move_by(self, displacement: np.ndarray, kind: str, note: str) -> Iterator[Move]:
-        """Move by ``displacement`` from rest to rest within the limits: every axis on the
-        profile of the one whose pulse takes longest, scaled to its own displacement."""
+    def _move_by(self, displacement: np.ndarray, kind: str, note: str,
+                 axis: int | None = None) -> Iterator[Move]:
+        """Move by ``displacement`` from rest (coming to it first) to rest within the
+        limits: every axis on the profile of the one whose pulse takes longest, scaled to its
+        own displacement."""
+        yield from self._halt(axis, kind=kind)
         lengths = [len(pulse(abs(d), a, v, self.period)) if d else 0
                    for d, a, v in zip(displacement, self.motion.amax, self.motion.vmax,
                                       strict=True)]
@@ -269,34 +318,8 @@ class ContinuousController(ServoCore):
                                  self.motion.vmax[ref], self.period))
         unit = profile / (profile.sum() * self.period)  # end velocities of a unit move
         for v in unit:
-            yield from self._frame(displacement * v, kind, note=note)
-        yield from self._halt(note=note)
-
-    def _settle(self) -> Iterator[Move]:
-        """At the single-frame noise floor, as look-then-move (:mod:`uvs.servo.settle`): come
-        to rest, a fresh sweep of averaged pulses, then ``settle_moves`` steps from rest to
-        rest, each measured by the mean of frames at rest; once that mean is within noise.OFF_FLOOR
-        times its own noise, the k-th step has gain min(1, 2 / (k + 1)) (Robbins-Monro)."""
-        reason = f"|omega| = {self.norm():.3g} < tolerance {self.tolerance:.3g} (the measured " \
-                 f"noise floor)"
-        yield from self._halt()
-        yield from self._pulses(1.0)  # full-sized: the error's size is the noise's now
-        jac = self.jacobian
-        assert jac is not None
-        frames = self.precise_frames()
-        floor = self.noise_norm / float(np.sqrt(frames))
-        omega, k = self._rest_mean, 0
-        while k < self.config.settle_moves:
-            step = noise.solve(jac, omega, self.perturbation, floor)
-            if np.linalg.norm(omega) <= noise.OFF_FLOOR * floor:
-                step = step * noise.settle_gain(k)
-                k += 1
-            step = np.clip(step, -self.step_limit, self.step_limit)
-            yield from self._move_by(step, "frame", "settle")
-            omega = yield from self._mean_at_rest(frames, None)
-        self.end("converged", f"{reason}; then {self.config.settle_moves} averaging moves "
-                  f"of {frames} frames each (|omega| within {noise.OFF_FLOOR:g} x the noise "
-                  f"of the mean {floor:.3g})")
+            yield from self._frame(displacement * v, kind, axis=axis, note=note)
+        yield from self._halt(axis, note=note, kind=kind)
 
     # -- broyden's estimate (a subclass may estimate otherwise) -------------------------------
     def _begin(self) -> Iterator[Move]:
@@ -368,54 +391,27 @@ class ContinuousController(ServoCore):
         return self.secant.update(jac, self.last.omega - before, step, self.rows,
                                   self.noise_norm, elapsed)
 
-    def _sweep_frames(self, jac: np.ndarray, scale: float) -> int:
+    def sweep_frames(self, scale: float) -> int:
         """Frames to average at rest around a sweep's pulses: with an estimate to say how
         large each pulse's effect will be, as many as bring the noise of a column's change
         (two means) to 1 / NOISE_MARGIN of the smallest; else a precise measurement's."""
         frames = self.precise_frames()
+        jac = self.jacobian
+        if jac is None:
+            return frames
         effect = np.linalg.norm(jac, axis=0) * self.perturbation * scale
         if frames <= 1 or not np.all(effect > 0):
             return frames
         wanted = int(np.ceil(2.0 * (noise.NOISE_MARGIN * self.noise_norm / effect.min()) ** 2))
         return int(min(max(wanted, 1), self.config.frames))
 
-    def _mean_at_rest(self, frames: int,
-                      axis: int | None) -> Generator[Move, None, np.ndarray]:
-        """The mean omega (:func:`~uvs.servo.averaging.mean_at_rest`) of the frame in hand and
-        ``frames - 1`` more taken at rest (the robot is at rest and the frame in hand was
-        exposed at rest; a lost frame ends the run)."""
-        taken = [self.last]
-        for _ in range(frames - 1):
-            yield from self._frame(np.zeros(self.actuators.count), "pulse", axis=axis,
-                                   note="averaged at rest")
-            taken.append(self.last)
-        return mean_at_rest(taken).omega
-
     def _pulses(self, scale: float | None = None) -> Iterator[Move]:
-        """The calibration sweep in time: each axis in turn moved by its perturbation size in
-        a velocity pulse, brought to rest, and held until a frame exposed after the pulse
-        comes; the column is omega's change over the motion made (net of the target's)."""
-        m = self.actuators.count
-        jac = np.zeros((self.last.omega.size, m)) if self.jacobian is None else self.jacobian
-        self.jacobian = jac
+        """The calibration sweep (:func:`uvs.servo.sweep.calibrate`, as look-then-move's): each
+        axis in turn moved by its perturbation size in a velocity pulse from rest to rest, the
+        column omega's change between means at rest over the motion made (net of the
+        target's), the frames averaged as :meth:`sweep_frames` says."""
+        if self.jacobian is None:
+            self.jacobian = np.zeros((self.last.omega.size, self.actuators.count))
         if scale is None:  # shrinking with the error, as the look-then-move sweeps
             scale = error_scale(self.norm(), self.omega0, self.config.min_perturbation)
-        frames = self._sweep_frames(jac, scale)
-        before = yield from self._mean_at_rest(frames, None)
-        for j in range(m):
-            seen = self.exposed()
-            for speed in pulse(self.perturbation[j] * scale, self.motion.amax[j],
-                               self.motion.vmax[j], self.period):
-                wanted = np.zeros(m)
-                wanted[j] = speed
-                yield from self._frame(wanted, "pulse", axis=j)
-            while np.any(self.motion.between(self.exposed(), self.now)):  # a frame after it
-                yield from self._frame(np.zeros(m), "pulse", axis=j, note="at rest")
-            step = self.motion.between(seen, self.exposed())
-            after = yield from self._mean_at_rest(frames, j)
-            change, before = after - before, after
-            self._rest_mean = after
-            if self.drift is not None:
-                change = change - self.drift * (self.exposed() - seen)
-            if abs(step[j]) > 0:
-                jac[:, j] = change / step[j]
+        yield from calibrate(self, 1.0, scale, self.sweep_frames(scale))

@@ -47,6 +47,10 @@ class ServoCore(Progress):
     functions, actuators, settings, layout of omega, step limits, the estimate, the noise and
     weighting, and the servoed axes and rows."""
 
+    # a calibration move whose effect is under NOISE_MARGIN times the noise is made again,
+    # twice as large and the other way (:func:`uvs.servo.sweep.calibrate`)
+    redo_in_noise = True
+
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object],
                  actuators: Actuators, config: ServoConfig,
@@ -115,6 +119,11 @@ class ServoCore(Progress):
     def precise_frames(self) -> int:
         """Frames to average for a precise measurement at rest (:func:`noise.precise_frames`)."""
         return noise.precise_frames(self.noise_norm, self.config.tolerance, self.config.frames)
+
+    def sweep_frames(self, scale: float) -> int:
+        """Frames to average at rest around a calibration sweep's moves of ``scale`` times the
+        perturbation sizes: a precise measurement's here."""
+        return self.precise_frames()
 
     def floor(self) -> float:
         """The measurement noise in |omega| of :attr:`last` (its frames averaged)."""

@@ -34,7 +34,7 @@ def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
     frames = loop.precise_frames()
     # a fresh estimate first: the one that brought the camera here was built from noisy
     # single-frame steps
-    jac = (yield from calibrate(loop, 1.0, frames=frames)).copy()
+    jac = (yield from calibrate(loop, 1.0, frames=loop.sweep_frames(1.0))).copy()
     shrink = loop.config.damping == "measured"
     k = 0
     while k < loop.config.settle_moves:

@@ -52,7 +52,7 @@ def calibrate(loop: ServoCore, sign: float = 1.0, scale: float = 1.0,
     a move caused is under NOISE_MARGIN times the measured noise, the axis moves back by
     twice as much (up to its step limit), past where it started, and the column is taken
     from that larger move: a column below the noise is noise, and alternating signs keep
-    the camera within a third of the last move of its start.
+    the camera within a third of the last move of its start (where ``loop.redo_in_noise``).
 
     ``frames`` > 1 averages that many frames at rest for every measurement of the sweep (the
     first one too, where the last measurement averaged fewer): the noise of a column falls by
@@ -84,7 +84,7 @@ def calibrate(loop: ServoCore, sign: float = 1.0, scale: float = 1.0,
             cmd[j] = delta
             yield from loop.displace(cmd, "calibration", axis=j, update=update, frames=frames)
             effect = float(np.linalg.norm((loop.last.omega - before)[loop.rows]))
-            if effect >= NOISE_MARGIN * loop.floor() \
+            if not loop.redo_in_noise or effect >= NOISE_MARGIN * loop.floor() \
                     or abs(total - 2 * delta) > loop.step_limit[j]:
                 break
             delta *= -2.0  # back past the start: the excursion stays a third of the move
