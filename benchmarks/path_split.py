@@ -22,7 +22,7 @@ import yaml
 
 from uvs.bench.published import Table
 from uvs.bench.trials import make_jobs, with_method
-from uvs.runs.run import Run
+from uvs.runs.run import Run, Start
 from uvs.spec.schema import load_spec, spec_from_mapping
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,7 +78,7 @@ def main() -> None:
     ratios, wins = [], []
     for job in make_jobs(spec, [args.method], [args.noise], args.starts):
         run = Run(with_method(spec, args.method), render=False,
-                  start2world=np.array(job.start2world), pixel_noise=job.noise, stream=job.start)
+                  start=Start(np.array(job.start2world), pixel_noise=job.noise, stream=job.start))
         by, distance, win = split(run)
         parts.append({k: v / distance for k, v in by.items()})
         ratios.append(sum(by.values()) / distance)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from uvs.bench.published import Table
 from uvs.bench.trials import run_baseline, with_method
-from uvs.runs.run import run_spec
+from uvs.runs.run import Start, run_spec
 from uvs.spec.schema import load_spec, with_appearance
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,7 +49,7 @@ def main() -> None:
             for method in args.methods.split(","):
                 tuned = with_method(spec, method, tolerance=tolerance, max_moves=3000)
                 if method == "ibvs":
-                    result = run_baseline(tuned, spec.cam2world("start"))
+                    result = run_baseline(tuned, Start(spec.cam2world("start"), pixel_noise=0.0))
                 else:
                     result = run_spec(tuned)
                 label = "ibvs (calibrated)" if method == "ibvs" else method

@@ -159,12 +159,12 @@ def test_bench_command_writes_results(experiments, tmp_path):
 
 
 def test_noise_streams_are_independent_per_start_and_shared_by_methods(experiments):
-    from uvs.runs.run import NoiseStreams, Run
+    from uvs.runs.run import NoiseStreams, Run, Start
 
     spec, _ = load_spec(experiments / "fig3a.yaml")
 
     def first_noise(stream):
-        run = Run(spec, render=False, pixel_noise=1.0, stream=stream)
+        run = Run(spec, render=False, start=Start(pixel_noise=1.0, stream=stream))
         return run.scene.rng.normal(size=3), run.actuation.rng.normal(size=3)
 
     assert np.array_equal(first_noise(4)[0], first_noise(4)[0])  # one start: one stream

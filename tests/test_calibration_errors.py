@@ -93,14 +93,15 @@ def test_ibvs_runs_as_a_method_and_says_calibrated(experiments, tmp_path):
 
 def test_ibvs_beliefs_change_its_result(experiments):
     from uvs.bench.trials import random_starts, run_baseline
+    from uvs.runs.run import Start
     from uvs.spec.schema import load_spec
 
     spec, _ = load_spec(experiments / "fig3a.yaml")
     start = random_starts(spec, 1, rng=1)[0]
-    truth = run_baseline(spec, start)
+    truth = run_baseline(spec, Start(start, pixel_noise=0.0))
     wrong = spec.model_copy(update={"servo": spec.servo.model_copy(update={
         "ibvs": spec.servo.ibvs.model_copy(update={"focal_length": 1200.0})})})
-    off = run_baseline(wrong, start)
+    off = run_baseline(wrong, Start(start, pixel_noise=0.0))
     assert truth.outcome.status == "converged"
     assert off.outcome.moves != truth.outcome.moves or off.position_error != truth.position_error
 

@@ -6,7 +6,7 @@ import pytest
 
 from uvs.bench.trials import random_starts, with_method
 from uvs.records import Actuators, Measurement
-from uvs.runs.run import Run
+from uvs.runs.run import Run, Start
 from uvs.servo import Controller, ServoConfig
 from uvs.servo.loop import ServoLoop
 from uvs.spec.schema import load_spec
@@ -109,7 +109,7 @@ def test_noise_costs_a_short_path(experiments):
     starts = random_starts(spec, 4, rng=spec.seed)
     ratios, moves = [], []
     for start in starts:
-        run = Run(with_method(spec, "broyden"), render=False, start2world=start, pixel_noise=0.5)
+        run = Run(with_method(spec, "broyden"), render=False, start=Start(start, pixel_noise=0.5))
         list(run.moves())
         result = run.result
         assert result.success(0.02), result.summary()

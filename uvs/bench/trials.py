@@ -17,7 +17,7 @@ from uvs.baselines.ibvs import Gain
 from uvs.bench.intervals import median_interval, wilson
 from uvs.errors import UvsError
 from uvs.geometry import look_at, position_error, rotation_angle_deg
-from uvs.runs.run import Run, run_spec
+from uvs.runs.run import AS_SPEC, Run, Start, run_spec
 from uvs.servo.config import BASELINE
 from uvs.spec.schema import Spec
 from uvs.world.camera import project
@@ -28,22 +28,18 @@ METHODS = ("perturbation", "calibration", "broyden", BASELINE)  # what a bench r
 MAX_DRAWS = 10_000  # draws allowed per valid start pose before the region is declared empty
 
 
-def run_baseline(spec, start2world: np.ndarray | None, noise: float = 0.0,
-                 gain: Gain | None = None,
-                 on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None,
-                 stream: int | None = None, start_joints: np.ndarray | None = None):
+def run_baseline(spec, start: Start = AS_SPEC, gain: Gain | None = None,
+                 on_pose: Callable[[np.ndarray, np.ndarray], None] | None = None):
     """CALIBRATED BASELINE on a uvs scene: ``spec`` run with ``servo.method: ibvs`` (see
-    :mod:`uvs.baselines.ibvs_servo`) from ``start2world``; ``gain`` overrides ``servo.ibvs``'s.
-    Returns a :class:`~uvs.runs.run.RunResult`; ``on_pose(cam2world, target2world)`` after
-    every step; ``stream``: the bench start whose noise it draws
-    (:class:`~uvs.runs.run.NoiseStreams`)."""
+    :mod:`uvs.baselines.ibvs_servo`) from ``start`` (:class:`~uvs.runs.run.Start`); ``gain``
+    overrides ``servo.ibvs``'s. Returns a :class:`~uvs.runs.run.RunResult`;
+    ``on_pose(cam2world, target2world)`` after every step."""
     servo = {"method": "ibvs"}
     if gain is not None:
         servo["ibvs"] = spec.servo.ibvs.model_copy(update={"gain": gain.value,
                                                             "adaptive": gain.adaptive})
     spec = spec.model_copy(update={"servo": spec.servo.model_copy(update=servo)})
-    run = Run(spec, render=False, start2world=start2world, pixel_noise=noise, stream=stream,
-              start_joints=start_joints)
+    run = Run(spec, render=False, start=start)
     for move in run.moves():
         if on_pose is not None and move.move > 0:
             on_pose(run.pose(), run.target2world)
@@ -237,12 +233,11 @@ def trial(spec: Spec, method: str, index: int, start: np.ndarray, noise: float =
 def run_job(job: Job) -> Trial:
     """Run one bench job (any executor calls this)."""
     spec = _spec_of(job.spec_json)
-    start = np.array(job.start2world)
-    joints = np.array(job.start_joints) if job.start_joints else None  # an arm's start
+    start = start_of(job)
     if job.moving:
         return _moving(spec, job, start)
     if job.method == "ibvs":
-        result = run_baseline(spec, start, job.noise, stream=job.start, start_joints=joints)
+        result = run_baseline(spec, start)
     elif job.log_dir:
         from pathlib import Path
 
@@ -253,11 +248,9 @@ def run_job(job: Job) -> Trial:
         path = Path(job.log_dir) / (f"{job.method}{tag}-noise{job.noise:g}-start"
                                     f"{job.start:03d}.mcap")
         result = logged_run(with_method(spec, job.method), spec.model_dump_json(), path,
-                            start2world=start, pixel_noise=job.noise, stream=job.start,
-                            start_joints=joints)
+                            start=start)
     else:
-        result = run_spec(with_method(spec, job.method), start2world=start,
-                          pixel_noise=job.noise, stream=job.start, start_joints=joints)
+        result = run_spec(with_method(spec, job.method), start=start)
     return Trial(job.method, job.noise, job.start, result.outcome.status,
                  result.success(job.position_tol), result.outcome.moves, result.path_ratio,
                  result.position_error, result.orientation_error,
@@ -266,6 +259,13 @@ def run_job(job: Job) -> Trial:
                  target_fill=target_fill(spec) if job.sweep else float("nan"),
                  seconds=float("nan") if result.outcome.seconds is None
                  else result.outcome.seconds)
+
+
+def start_of(job: Job) -> Start:
+    """A job's start: its pose (an arm's joints), its noise level and its noise stream."""
+    return Start(np.array(job.start2world),
+                 np.array(job.start_joints) if job.start_joints else None, job.noise,
+                 job.start)
 
 
 @functools.lru_cache(maxsize=16)
@@ -288,22 +288,19 @@ def target_fill(spec: Spec) -> float:
     return share
 
 
-def _moving(spec: Spec, job: Job, start: np.ndarray) -> Trial:
+def _moving(spec: Spec, job: Job, start: Start) -> Trial:
     """Track a moving target for ``bench.moving_moves`` moves; the steady-state error is the
     median over the last ``bench.steady_moves``."""
     b = spec.bench
     servo = {"tolerance": 1e-12, "max_moves": b.moving_moves,
              "divergence": spec.servo.divergence.model_copy(update={"cycles": 10**6})}
     errors: list[tuple[float, float]] = []
-    joints = np.array(job.start_joints) if job.start_joints else None  # an arm's start
     if job.method == "ibvs":
         result = run_baseline(spec.model_copy(update={"servo": spec.servo.model_copy(
-            update=servo)}), start, job.noise, on_pose=lambda c, t: errors.append(
-                (position_error(c, t), rotation_angle_deg(c, t))), stream=job.start,
-            start_joints=joints)
+            update=servo)}), start, on_pose=lambda c, t: errors.append(
+                (position_error(c, t), rotation_angle_deg(c, t))))
     else:
-        run = Run(with_method(spec, job.method, **servo), render=False, start2world=start,
-                  pixel_noise=job.noise, stream=job.start, start_joints=joints)
+        run = Run(with_method(spec, job.method, **servo), render=False, start=start)
         for _move in run.moves():
             errors.append((position_error(run.pose(), run.target2world),
                            rotation_angle_deg(run.pose(), run.target2world)))

@@ -71,28 +71,40 @@ class RunResult:
         return "the start is at the target position: no relative error"
 
 
+@dataclass(frozen=True)
+class Start:
+    """What a run takes instead of its spec's (a bench start); None keeps the spec's."""
+
+    cam2world: np.ndarray | None = None  # a free flyer's start pose
+    joints: np.ndarray | None = None  # an arm's start joints
+    pixel_noise: float | None = None
+    stream: int | None = None  # the bench start whose noise it draws (:class:`NoiseStreams`)
+
+
+AS_SPEC = Start()  # the spec's own start and noise
+
+
 class Run:
     """One experiment: iterate :meth:`moves`, then read :attr:`result`.
 
-    ``render`` adds each move's image to its record (the log needs it; a benchmark may not).
+    ``render`` adds each move's image to its record (the log needs it; a benchmark may not);
+    ``start`` overrides the spec's start and noise (:class:`Start`).
     """
 
-    def __init__(self, spec: Spec, render: bool = True,
-                 start2world: np.ndarray | None = None, pixel_noise: float | None = None,
-                 start_joints: np.ndarray | None = None, stream: int | None = None):
+    def __init__(self, spec: Spec, render: bool = True, start: Start = AS_SPEC):
         self.spec = spec
-        self.streams = NoiseStreams.of(spec.seed, stream)
+        self.streams = NoiseStreams.of(spec.seed, start.stream)
         self.render = render
         self.target2world = spec.cam2world("target")
         self.target_joints = spec.joints("target")
         self.robot: FreeFlyer | Arm
         if spec.robot.arm:
-            joints = spec.joints("start") if start_joints is None else start_joints
+            joints = spec.joints("start") if start.joints is None else start.joints
             assert joints is not None
             self.robot = build_arm(spec.robot, joints, spec.fixed_camera())
         else:
-            self.robot = FreeFlyer(spec.cam2world("start") if start2world is None
-                                   else start2world, mount_matrix(spec))
+            self.robot = FreeFlyer(spec.cam2world("start") if start.cam2world is None
+                                   else start.cam2world, mount_matrix(spec))
         self.actuation = actuation_of(spec, self.robot.actuators.count, self.streams.actuation)
         # eye-to-hand: the servoed pose is the end link's, which carries the landmarks
         self.carried = spec.carried_planes()
@@ -101,7 +113,7 @@ class Run:
             assert end is not None
             self.target2world = end
         self.start2world = self.pose().copy()
-        self.scene = make_scene(spec, pixel_noise=pixel_noise,
+        self.scene = make_scene(spec, pixel_noise=start.pixel_noise,
                                 features="points" if spec.servo.method == "ibvs" else None,
                                 streams=self.streams)
         self._carry()
@@ -326,9 +338,10 @@ def target_step(tm: TargetMotionSpec, centre: np.ndarray, amount: float = 1.0) -
 
 
 def run_spec(spec: Spec, render: bool = False, on_move: Callable[[Move], None] | None = None,
-             **kwargs) -> RunResult:
-    """Run a spec to the end (no log); ``on_move`` sees every record."""
-    run = Run(spec, render=render, **kwargs)
+             start: Start = AS_SPEC) -> RunResult:
+    """Run a spec to the end (no log) from ``start`` (:class:`Start`); ``on_move`` sees every
+    record."""
+    run = Run(spec, render=render, start=start)
     for move in run.moves():
         if on_move is not None:
             on_move(move)

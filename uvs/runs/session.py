@@ -13,7 +13,7 @@ from uvs.log import RunLog, utc_stamp
 from uvs.records import Move
 from uvs.rigs.target import label_png
 from uvs.robots.arm import Arm
-from uvs.runs.run import Run, RunResult
+from uvs.runs.run import AS_SPEC, Run, RunResult, Start
 from uvs.spec.schema import Spec
 from uvs.vision.texture import TextureFeatures
 
@@ -89,16 +89,16 @@ def drive(moves: Iterator[Move], log: RunLog, interrupts: Interrupts | None,
 def logged_run(spec: Spec, spec_text: str, path: Path, command_line: str = "",
                on_move: Callable[[Move], None] | None = None,
                interrupts: Interrupts | None = None, live=None,
-               **run_options) -> RunResult:
+               start: Start = AS_SPEC) -> RunResult:
     """Run ``spec`` writing every move to ``path``.
 
     ``interrupts`` (the CLI's SIGINT and SIGTERM) interrupt the computation at once and wait
     for a record being written; a KeyboardInterrupt is handled too. Either ends the run with
-    status ``interrupted`` and a finished, readable file. ``run_options`` go to
-    :class:`~uvs.runs.run.Run` (a bench's start pose and noise). ``live`` (a
+    status ``interrupted`` and a finished, readable file. ``start`` overrides the spec's start
+    and noise (:class:`~uvs.runs.run.Start`, a bench's start). ``live`` (a
     :class:`uvs.log.live.LiveServer`) gets every message the log gets.
     """
-    run = Run(spec, render=True, **run_options)
+    run = Run(spec, render=True, start=start)
     meta = {"uvs_version": __version__, "spec_name": spec.name, "seed": str(spec.seed),
             "method": spec.servo.method,
             "calibrated": "true: the CALIBRATED baseline" if spec.servo.method == "ibvs"
