@@ -414,4 +414,7 @@ class ContinuousController(ServoCore):
             self.jacobian = np.zeros((self.last.omega.size, self.actuators.count))
         if scale is None:  # shrinking with the error, as the look-then-move sweeps
             scale = error_scale(self.norm(), self.omega0, self.config.min_perturbation)
+        # from rest, the frame in hand exposed at rest: the first column's change is measured
+        # from it
+        yield from self._halt(note="coming to rest for a sweep")
         yield from calibrate(self, 1.0, scale, self.sweep_frames(scale))
