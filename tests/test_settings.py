@@ -57,8 +57,12 @@ RUNNER = {"servo.method", "servo.timing.mode"}
 SOURCES = {
     "look_then_move": [p for p in SERVO.rglob("*.py")
                        if p.stem not in ("continuous", "perturbed_motion", "swept_motion")],
+    # the controllers in time and the core they stand on (its sweep, settling, secant, means)
     "continuous": [Path(m.__file__) for m in (uvs.servo.continuous, uvs.servo.perturbed_motion,
-                                              uvs.servo.swept_motion)],
+                                              uvs.servo.swept_motion, uvs.servo.core,
+                                              uvs.servo.sweep, uvs.servo.settle,
+                                              uvs.servo.estimate, uvs.servo.averaging,
+                                              uvs.servo.noise, uvs.servo.progress)],
 }
 
 
@@ -183,8 +187,8 @@ def test_the_api_refuses_a_servo_block_alone():
     from uvs import load_servo
 
     with pytest.raises(SpecError) as err:
-        load_servo({"timing": {"mode": "continuous"}, "damping": "measured"})
-    assert err.value.key == "servo.damping"
+        load_servo({"timing": {"mode": "continuous"}, "lost_grace": 2})
+    assert err.value.key == "servo.lost_grace"
     assert load_servo({"timing": {"mode": "continuous"}}).timing == "continuous"
 
 

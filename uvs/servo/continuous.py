@@ -348,18 +348,19 @@ class ContinuousController(ServoCore):
         FIXATION_GAIN, through their columns of the estimate, against what the other axes do
         to it) and the others servo the rows but tx, ty."""
         scale, drift, lay = self.perturbation, self.drift, self.layout
+        damping = self.damping()  # one frame's noise, but for a mean at rest with measured
         fix = self.fixation_axes
         if not fix or lay is None:
-            wanted = gain * noise.solve(jac, omega, scale, self.noise_norm)
+            wanted = gain * noise.solve(jac, omega, scale, damping)
             if drift is not None:
-                wanted = wanted + noise.solve(jac, drift, scale, self.noise_norm)
+                wanted = wanted + noise.solve(jac, drift, scale, damping)
             return wanted
         axes = np.array([j for j in range(self.actuators.count) if j not in fix], int)
         rows = lay.servoed_rows(True)
         servo = jac[np.ix_(rows, axes)]
-        v = gain * noise.solve(servo, omega[rows], scale[axes], self.noise_norm)
+        v = gain * noise.solve(servo, omega[rows], scale[axes], damping)
         if drift is not None:
-            v = v + noise.solve(servo, drift[rows], scale[axes], self.noise_norm)
+            v = v + noise.solve(servo, drift[rows], scale[axes], damping)
         tx, ty = lay.fixation_rows
         centre = np.vstack([jac[tx].mean(axis=0), jac[ty].mean(axis=0)])  # (2, m)
         error = FIXATION_GAIN * lay.fixation_error(omega) + centre[:, axes] @ v
@@ -368,7 +369,7 @@ class ContinuousController(ServoCore):
         out = np.zeros(self.actuators.count)
         out[axes] = v
         out[list(fix)] = noise.solve(centre[:, list(fix)], error, scale[list(fix)],
-                                     self.noise_norm)
+                                     damping)
         return out
 
     def _secant(self) -> int | None:

@@ -36,7 +36,6 @@ from uvs.servo import noise
 from uvs.servo.config import ServoConfig
 from uvs.servo.limits import StepLimits
 from uvs.servo.progress import Progress
-from uvs.servo.redundancy import avoid_limits
 
 MoveGen = Generator[Move, None, Measurement]
 Update = Callable[[Measurement], "int | None"]
@@ -54,13 +53,9 @@ class ServoCore(Progress):
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object],
                  actuators: Actuators, config: ServoConfig,
-                 layout: FeatureLayout | None = None,
-                 joints: Callable[[], np.ndarray] | None = None):
+                 layout: FeatureLayout | None = None):
         super().__init__()
         self._measure, self._actuate = measure, actuate
-        self._joints = joints  # an arm's joint readings (what its controller reports)
-        self.joint_limits = None if actuators.limits is None \
-            else np.asarray(actuators.limits, float)
         self.actuators, self.config = actuators, config
         self.layout = layout  # None: the affine layout of the first measurement
         self.limits = StepLimits(actuators, config)
@@ -125,6 +120,11 @@ class ServoCore(Progress):
         perturbation sizes: a precise measurement's here."""
         return self.precise_frames()
 
+    def damping(self) -> float:
+        """The noise that damps a step (``servo.damping``): one frame's (``frame``), or that of
+        :attr:`last`, its frames averaged (``measured``)."""
+        return self.floor() if self.config.damping == "measured" else self.noise_norm
+
     def floor(self) -> float:
         """The measurement noise in |omega| of :attr:`last` (its frames averaged)."""
         return self.noise_norm / float(np.sqrt(self.last_frames))
@@ -149,21 +149,11 @@ class ServoCore(Progress):
         """``-pinv(L) omega`` on the servoed rows, damped by ``damping`` (default: with
         ``damping: frame`` the single-frame measured noise, with ``measured`` the noise of
         :attr:`last`, its frames averaged) or with ``shrink`` shrunk by each direction's
-        signal-to-noise ratio (:func:`uvs.servo.noise.solve`); on a redundant arm with
-        ``joint_limits: avoid`` plus the motion away from nearby joint limits in the
-        estimate's null space."""
+        signal-to-noise ratio (:func:`uvs.servo.noise.solve`)."""
         scale = self.perturbation[list(self.axes)]
         if damping is None:
-            damping = self.floor() if self.config.damping == "measured" else self.noise_norm
-        step = noise.solve(jac[self.rows], self.last.omega[self.rows], scale, damping, shrink)
-        limits = self.joint_limits
-        if self.config.joint_limits == "avoid" and limits is not None \
-                and self._joints is not None:
-            axes = list(self.axes)
-            step = step + avoid_limits(jac[self.rows], scale, self._joints()[axes],
-                                       limits[axes],
-                                       self.step_limit[axes], 6 - len(self.fixation_axes))
-        return step
+            damping = self.damping()
+        return noise.solve(jac[self.rows], self.last.omega[self.rows], scale, damping, shrink)
 
     # -- what only look-then-move does (ServoLoop overrides these) ----------------------------
     def deliberate(self, axis: int, delta: float, column: np.ndarray | None) -> float:

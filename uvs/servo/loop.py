@@ -20,6 +20,7 @@ from uvs.servo import noise
 from uvs.servo.averaging import mean_of_frames
 from uvs.servo.config import ServoConfig
 from uvs.servo.core import MoveGen, ServoCore, Update
+from uvs.servo.redundancy import avoid_limits
 from uvs.servo.stopping import StallRule, Stop, check_end, limiting
 from uvs.servo.visibility import Band, Clearance, Extents, keep_in_view, reach
 
@@ -36,7 +37,10 @@ class ServoLoop(ServoCore):
                  actuators: Actuators, config: ServoConfig,
                  layout: FeatureLayout | None = None,
                  joints: Callable[[], np.ndarray] | None = None):
-        super().__init__(measure, actuate, actuators, config, layout, joints)
+        super().__init__(measure, actuate, actuators, config, layout)
+        self._joints = joints  # an arm's joint readings (what its controller reports)
+        self.joint_limits = None if actuators.limits is None \
+            else np.asarray(actuators.limits, float)
         self._stall = StallRule(config)
         self._lost = 0
         self.recovered = False  # the last move lost a landmark and was undone
@@ -330,3 +334,18 @@ class ServoLoop(ServoCore):
         motion in one move): ``-pinv(L) drift`` on the servoed rows, damped as :meth:`solve`."""
         scale = self.perturbation[list(self.axes)]
         return noise.solve(jac[self.rows], drift[self.rows], scale, self.noise_norm)
+
+    def solve(self, jac: np.ndarray, damping: float | None = None,
+              shrink: bool = False) -> np.ndarray:
+        """The damped step (:meth:`ServoCore.solve`); on a redundant arm with ``joint_limits:
+        avoid`` plus the motion away from nearby joint limits in the estimate's null space."""
+        step = super().solve(jac, damping, shrink)
+        limits = self.joint_limits
+        if self.config.joint_limits == "avoid" and limits is not None \
+                and self._joints is not None:
+            axes = list(self.axes)
+            scale = self.perturbation[axes]
+            step = step + avoid_limits(jac[self.rows], scale, self._joints()[axes],
+                                       limits[axes],
+                                       self.step_limit[axes], 6 - len(self.fixation_axes))
+        return step

@@ -89,7 +89,7 @@ class PerturbedController(ContinuousController):
             wanted = np.zeros(self.actuators.count)
             if est.size:
                 wanted[est] = gain * noise.solve(jac[:, est], omega, self.perturbation[est],
-                                                 self.noise_norm)
+                                                 self.damping())
         dither = np.zeros(self.actuators.count)
         if self._plan:
             dither[self.axis] = self._plan.pop(0)
