@@ -69,4 +69,4 @@ def test_a_servo_block_loads_from_a_file_alone(tmp_path):
     path = tmp_path / "servo.yaml"
     path.write_text("servo:\n  method: perturbation\n  tolerance: 0.002\n")
     config = uvs.load_servo(path)
-    assert config.method == "perturbation" and config.tolerance == 0.002
+    assert config.method == "perturbation" and config.stopping.tolerance == 0.002

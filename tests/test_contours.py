@@ -134,7 +134,7 @@ def test_lost_grace_undoes_the_move_and_goes_on():
     for grace, status in ((1, "converged"), (0, "lost")):
         state["x"] = np.array([1.0])
         c = Controller(measure, actuate, acts,
-                       ServoConfig(method="calibration", lost_grace=grace, step_translation=0.5,
+                       ServoConfig.of(method="calibration", lost_grace=grace, step_translation=0.5,
                                    noise_samples=1))
         moves = list(c.run())
         assert c.outcome.status == status, (grace, c.outcome)

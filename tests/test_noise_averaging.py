@@ -36,7 +36,7 @@ ACTS = Actuators(names=("a", "b", "c"), kinds=("translation",) * 3)
 
 
 def _loop(plant: NoisyPlant, **cfg) -> ServoLoop:
-    loop = ServoLoop(plant.measure, plant.actuate, ACTS, ServoConfig(**cfg))
+    loop = ServoLoop(plant.measure, plant.actuate, ACTS, ServoConfig.of(**cfg))
     loop.begin()
     return loop
 
@@ -80,7 +80,7 @@ def test_precise_frames_follow_the_noise_and_the_tolerance():
 @pytest.mark.parametrize("method", ["calibration", "broyden"])
 def test_a_noisy_plant_settles_near_its_target(method):
     plant = NoisyPlant(0.01, seed=3)
-    cfg = ServoConfig(method=method, perturbation_translation=0.05, step_translation=0.5,
+    cfg = ServoConfig.of(method=method, perturbation_translation=0.05, step_translation=0.5,
                       tolerance=1e-4, max_moves=400, frames=64)
     c = Controller(plant.measure, plant.actuate, ACTS, cfg)
     moves = list(c.run())

@@ -102,7 +102,7 @@ def test_controller_servos_a_world_it_cannot_see():
     acts = Actuators(names=tuple("abcdef"), kinds=("translation",) * 6)
     for method in ("calibration", "broyden", "perturbation"):
         state["alpha"] = rng.normal(size=6)
-        cfg = ServoConfig(method=method, perturbation_translation=0.01, step_translation=0.5,
+        cfg = ServoConfig.of(method=method, perturbation_translation=0.01, step_translation=0.5,
                           max_moves=3000)
         c = Controller(measure, actuate, acts, cfg)
         moves = list(c.run())

@@ -62,8 +62,8 @@ def test_perturbation_column_matches_finite_differences():
         return a + np.einsum("ijk,k->ij", q, x) + np.einsum("ijk,j->ik", q, x)
 
     acts = Actuators(names=("a", "b", "c"), kinds=("translation",) * 3)
-    cfg = ServoConfig(method="perturbation", perturbation_translation=1e-3, step_translation=0.05,
-                      initial_motion="none", max_moves=12)
+    cfg = ServoConfig.of(method="perturbation", perturbation_translation=1e-3,
+                         step_translation=0.05, initial_motion="none", max_moves=12)
     c = Controller(lambda: Measurement(f(state["x"])),
                    lambda cmd: state.__setitem__("x", state["x"] + cmd), acts, cfg)
     moves = list(c.run())[1:]  # without the start record
@@ -93,8 +93,8 @@ def test_perturbation_reference_moves_refine_the_estimate_along_the_trajectory()
         return a @ x + np.einsum("ijk,j,k->i", q, x, x)
 
     acts = Actuators(names=("a", "b", "c"), kinds=("translation",) * 3)
-    cfg = ServoConfig(method="perturbation", perturbation_translation=1e-3, step_translation=0.05,
-                      initial_motion="none", max_moves=30)
+    cfg = ServoConfig.of(method="perturbation", perturbation_translation=1e-3,
+                         step_translation=0.05, initial_motion="none", max_moves=30)
     c = Controller(lambda: Measurement(f(state["x"])),
                    lambda cmd: state.__setitem__("x", state["x"] + cmd), acts, cfg)
     moves = list(c.run())
@@ -134,7 +134,7 @@ def test_divergence_ends_with_a_reason():
     acts = Actuators(names=("a", "b"), kinds=("translation",) * 2)
     for method in ("calibration", "broyden", "perturbation"):
         state["x"] = np.ones(2)
-        cfg = ServoConfig(method=method, perturbation_translation=0.01, step_translation=0.05,
+        cfg = ServoConfig.of(method=method, perturbation_translation=0.01, step_translation=0.05,
                           divergence_factor=5.0, max_moves=500)
         c = Controller(lambda: Measurement(np.concatenate([state["x"], np.zeros(4)])), actuate,
                        acts, cfg)
@@ -146,7 +146,7 @@ def test_divergence_ends_with_a_reason():
 def test_a_motion_that_changes_nothing_stalls():
     # The appearance does not depend on the motion at all: no cycle ever improves, nothing grows.
     acts = Actuators(names=("a",), kinds=("translation",))
-    cfg = ServoConfig(method="calibration", divergence_cycles=4, max_moves=500)
+    cfg = ServoConfig.of(method="calibration", divergence_cycles=4, max_moves=500)
     c = Controller(lambda: Measurement(np.full(6, 0.1)), lambda cmd: None, acts, cfg)
     list(c.run())
     assert c.outcome.status == "stalled" and "no improvement" in c.outcome.reason
@@ -166,7 +166,7 @@ def test_slowly_rising_error_is_a_divergence():
         state["k"] += 1
 
     acts = Actuators(names=("a",), kinds=("translation",))
-    cfg = ServoConfig(method="calibration", divergence_cycles=5, divergence_factor=1e6,
+    cfg = ServoConfig.of(method="calibration", divergence_cycles=5, divergence_factor=1e6,
                       max_moves=500)
     c = Controller(measure, actuate, acts, cfg)
     list(c.run())

@@ -115,8 +115,16 @@ def _fields(key: str) -> set[str]:
     section = ServoSpec.model_validate(_set(raw, key.removeprefix("servo."), ALTERED[key]))
     altered = servo_config_of(section, section.weighting if section.weighting != "auto"
                               else "none", bool(section.visibility.enabled))
-    a, b = dataclasses.asdict(base), dataclasses.asdict(altered)
+    a, b = _leaves_of(dataclasses.asdict(base)), _leaves_of(dataclasses.asdict(altered))
     return {name for name in a if a[name] != b[name]}
+
+
+def _leaves_of(config: dict) -> dict:
+    """A nested ServoConfig's settings by their own names (a section's fields unnested)."""
+    out = {}
+    for name, value in config.items():
+        out.update(_leaves_of(value) if isinstance(value, dict) else {name: value})
+    return out
 
 
 def test_every_key_is_in_the_table_once():
@@ -189,7 +197,7 @@ def test_the_api_refuses_a_servo_block_alone():
     with pytest.raises(SpecError) as err:
         load_servo({"timing": {"mode": "continuous"}, "lost_grace": 2})
     assert err.value.key == "servo.lost_grace"
-    assert load_servo({"timing": {"mode": "continuous"}}).timing == "continuous"
+    assert load_servo({"timing": {"mode": "continuous"}}).timing.mode == "continuous"
 
 
 def test_the_page_is_the_table():
@@ -200,11 +208,11 @@ def test_the_page_is_the_table():
 def test_contours_and_textures_keep_their_landmarks_in_view_whatever_the_field_of_view():
     raw = _raw("fig3a-contours.yaml")
     assert raw["camera"]["field_of_view"] == "unbounded"
-    assert spec_from_mapping(raw, "c").servo_config().visibility
+    assert spec_from_mapping(raw, "c").servo_config().view.enabled
     assert not spec_from_mapping(_set(raw, "servo.visibility.enabled", False),
-                                 "c").servo_config().visibility
+                                 "c").servo_config().view.enabled
     points = _raw("fig3a.yaml")
-    assert not spec_from_mapping(points, "p").servo_config().visibility
+    assert not spec_from_mapping(points, "p").servo_config().view.enabled
     assert spec_from_mapping(_set(points, "camera.field_of_view", "bounded"),
-                             "p").servo_config().visibility
-    assert not spec_from_mapping(_raw("fig3a-continuous.yaml"), "t").servo_config().visibility
+                             "p").servo_config().view.enabled
+    assert not spec_from_mapping(_raw("fig3a-continuous.yaml"), "t").servo_config().view.enabled

@@ -44,7 +44,7 @@ def test_rows_noisier_than_the_median_are_brought_down_to_it():
 def test_the_loop_sees_weighted_rows_and_records_them_as_measured():
     plant = Plant(0.01, loud=10.0)
     loop = ServoLoop(plant.measure, plant.actuate, ACTS,
-                     ServoConfig(weighting="noise", noise_samples=40))
+                     ServoConfig.of(weighting="noise", noise_samples=40))
     loop.begin()
     assert loop.weights is not None
     assert loop.weights[:5] == pytest.approx(np.ones(5), abs=0.35)
@@ -55,7 +55,7 @@ def test_the_loop_sees_weighted_rows_and_records_them_as_measured():
     few = Plant(0.01, loud=10.0)
     calls = []
     counted = ServoLoop(lambda: calls.append(1) or few.measure(), few.actuate, ACTS,
-                        ServoConfig(weighting="noise", noise_samples=3))
+                        ServoConfig.of(weighting="noise", noise_samples=3))
     counted.begin()  # three frames show noise; each row's is then measured from thirty
     assert len(calls) == 30
     assert np.allclose(record.omega, plant.raw)
@@ -64,7 +64,7 @@ def test_the_loop_sees_weighted_rows_and_records_them_as_measured():
 
 def _settled_error(weighting: str, seed: int) -> float:
     plant = Plant(0.01, loud=20.0, seed=seed)
-    cfg = ServoConfig(method="broyden", weighting=weighting, perturbation_translation=0.05,
+    cfg = ServoConfig.of(method="broyden", weighting=weighting, perturbation_translation=0.05,
                       step_translation=0.5, tolerance=1e-4, max_moves=400, frames=64,
                       noise_samples=10)
     c = Controller(plant.measure, plant.actuate, ACTS, cfg)

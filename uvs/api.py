@@ -112,8 +112,8 @@ def controller(measure: Callable[[], Measurement], actuate: Callable[[np.ndarray
     if config.method not in METHODS:
         raise UvsError(f"config.method: {config.method!r} is not one of "
                        f"{', '.join(METHODS)} (ibvs is the calibrated baseline: uvs run)")
-    if config.timing != "look_then_move":
-        raise UvsError("config.timing: the Python controller runs look_then_move")
+    if config.timing.mode != "look_then_move":
+        raise UvsError("config.timing.mode: the Python controller runs look_then_move")
     if not isinstance(axes, Actuators):
         raise UvsError("axes: an Actuators (uvs.actuators(names, kinds))")
     axes = actuators(axes.names, axes.kinds, axes.optical_axis, axes.fixation_axes,

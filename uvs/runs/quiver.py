@@ -124,8 +124,10 @@ def sample_at(spec: Spec, scene: Scene, index, pose: np.ndarray,
     flyer = FreeFlyer(pose)
     if scene.contours is not None:
         scene.contours.reset()  # each grid pose is a fresh view: searched for afresh
-    config = replace(spec.servo_config(), method="calibration", fixation=False,
-                     noise_samples=1, adaptive=False)
+    base = spec.servo_config()
+    config = replace(base, method="calibration", fixation=False,
+                     noise=replace(base.noise, samples=1),
+                     steps=replace(base.steps, adaptive=False))
     layout = spec.layout()
     controller = ServoLoop(lambda: scene.measure(flyer.cam2world), flyer.actuate,
                            flyer.actuators, config, layout)

@@ -43,8 +43,9 @@ class RigRun:
             raise RigError(f"rig.bounds: {len(bounds)} values for the rig's {count} axes "
                            f"({', '.join(names)})")
         cfg = spec.servo_config()
-        ceiling = np.array([cfg.step_translation if k == "translation" else cfg.step_rotation
-                            for k in self.actuators.kinds])
+        steps = cfg.steps
+        ceiling = np.array([steps.limit_translation if k == "translation"
+                            else steps.limit_rotation for k in self.actuators.kinds])
         self.guard = Guard(self.rig, names, ceiling, None if bounds is None else
                            np.asarray(bounds, float), spec.rig.stale.retries,
                            spec.rig.stale.wait, spec.rig.stale.moves, dry_run, on_command)

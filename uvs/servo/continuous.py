@@ -124,16 +124,17 @@ class ContinuousController(ServoCore):
                  config: ServoConfig, layout: FeatureLayout | None = None):
         super().__init__(measure, actuate, actuators, config, layout)
         m = actuators.count
-        self.period = 1.0 / config.rate
+        self.period = 1.0 / config.timing.rate
         limits = self.limits  # a look-then-move step's bound, per axis
         # without robot.dynamics the step limits bound a frame period's motion
-        vmax = np.asarray(config.max_velocity, float) if config.max_velocity else \
+        timing = config.timing
+        vmax = np.asarray(timing.max_velocity, float) if timing.max_velocity else \
             limits.current / self.period
-        amax = np.asarray(config.max_acceleration, float) if config.max_acceleration else \
+        amax = np.asarray(timing.max_acceleration, float) if timing.max_acceleration else \
             np.full(m, np.inf)
         self.motion = Motion(m, self.period, np.minimum(vmax, limits.current / self.period),
                              amax)
-        self.delay = config.latency * self.period + 0.5 * config.exposure  # exposure to now
+        self.delay = timing.latency * self.period + 0.5 * timing.exposure  # exposure to now
         # frames sent (periods elapsed): in time, a move is a frame; drift is the target's
         # motion term of omega per second
         self.secant = Secant(self.perturbation)  # Broyden's update over the secant's window
@@ -156,8 +157,8 @@ class ContinuousController(ServoCore):
                note: str = "", learn: bool = False) -> Iterator[Move]:
         """Send the velocity for one frame period, take the next frame, learn from it (with
         ``learn``: the estimate's update, :meth:`_learn`), record it."""
-        if self.frames >= self.config.max_moves:
-            self.end("max_moves", f"frame budget of {self.config.max_moves} spent at "
+        if self.frames >= self.config.stopping.max_moves:
+            self.end("max_moves", f"frame budget of {self.config.stopping.max_moves} spent at "
                       f"|omega| = {self.norm():.3g}")
             raise _End
         end = self.motion.shape(wanted)
@@ -250,7 +251,7 @@ class ContinuousController(ServoCore):
                           step_limit=self.motion.vmax * self.period, time=0.0)
         assert self.layout is not None
         floor, weights = yield from noise.noise_start(
-            first, self._sample, cfg.noise_samples, cfg.tolerance, cfg.weighting,
+            first, self._sample, cfg.noise.samples, cfg.stopping.tolerance, cfg.noise.weighting,
             self.layout.servoed_rows(cfg.fixation))
         self.take_noise(floor, weights)
         self.omega0 = max(self.norm(), 1e-12)
@@ -270,25 +271,25 @@ class ContinuousController(ServoCore):
             jac = self.jacobian
             assert jac is not None
             omega = before
-            if cfg.latency_compensation:  # where omega is now, not where it was seen
+            if cfg.timing.latency_compensation:  # where omega is now, not where it was seen
                 omega = before + jac @ self.motion.between(seen, self.now) \
                     + (0.0 if self.drift is None else self.drift * (self.now - seen))
             yield from self._frame(self._command(jac, omega, gain), "frame", learn=True)
             if self.norm() < self.tolerance and self.noise_norm > 0 and self.drift is None \
-                    and cfg.settle_moves > 0:  # as look-then-move: average the rest out
+                    and cfg.noise.settle_moves > 0:  # as look-then-move: average the rest out
                 yield from settle(self, Fixation(()), f"|omega| = {self.norm():.3g} < "
                                   f"tolerance {self.tolerance:.3g} (the measured noise floor)")
             if self.norm() < self.tolerance:
                 held += 1
-                if held > cfg.latency and self.drift is None:
+                if held > cfg.timing.latency and self.drift is None:
                     self.end("converged", f"|omega| = {self.norm():.3g} < "
                               f"{self.tolerance:.3g}")
                     return
             else:
                 held = 0
-            if self.norm() > cfg.divergence_factor * self.omega0:
+            if self.norm() > cfg.stopping.divergence_factor * self.omega0:
                 self.end("diverged", f"|omega| = {self.norm():.3g}, over "
-                          f"{cfg.divergence_factor:g} times the start's")
+                          f"{cfg.stopping.divergence_factor:g} times the start's")
                 return
             if self._stale(jac):
                 yield from self._begin()
@@ -404,7 +405,7 @@ class ContinuousController(ServoCore):
         if frames <= 1 or not np.all(effect > 0):
             return frames
         wanted = int(np.ceil(2.0 * (noise.NOISE_MARGIN * self.noise_norm / effect.min()) ** 2))
-        return int(min(max(wanted, 1), self.config.frames))
+        return int(min(max(wanted, 1), self.config.noise.frames))
 
     def _pulses(self, scale: float | None = None) -> Iterator[Move]:
         """The calibration sweep (:func:`uvs.servo.sweep.calibrate`, as look-then-move's): each
@@ -414,7 +415,7 @@ class ContinuousController(ServoCore):
         if self.jacobian is None:
             self.jacobian = np.zeros((self.last.omega.size, self.actuators.count))
         if scale is None:  # shrinking with the error, as the look-then-move sweeps
-            scale = error_scale(self.norm(), self.omega0, self.config.min_perturbation)
+            scale = error_scale(self.norm(), self.omega0, self.config.steps.min_perturbation)
         # from rest, the frame in hand exposed at rest: the first column's change is measured
         # from it
         yield from self._halt(note="coming to rest for a sweep")

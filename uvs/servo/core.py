@@ -58,7 +58,7 @@ class ServoCore(Progress):
         self._measure, self._actuate = measure, actuate
         self.actuators, self.config = actuators, config
         self.layout = layout  # None: the affine layout of the first measurement
-        self.limits = StepLimits(actuators, config)
+        self.limits = StepLimits(actuators, config.steps)
         self.perturbation = self.limits.perturbation
         self.fixation_axes: tuple[int, ...] = ()
         self.axes = tuple(range(actuators.count))  # the servoed actuators
@@ -76,7 +76,7 @@ class ServoCore(Progress):
         # measured, so that every step, norm and update sees the weighted rows; None: as
         # measured. Records carry omega and the Jacobian as measured.
         self.weights: np.ndarray | None = None
-        self.tolerance = config.tolerance
+        self.tolerance = config.stopping.tolerance
         self.settling = False
 
     @property
@@ -109,11 +109,12 @@ class ServoCore(Progress):
             self._measure = lambda: noise.weighted(measured(), weights)
             self.last = noise.weighted(self.last, weights)
         self.noise, self.noise_norm = floor.per_entry, floor.norm
-        self.tolerance = max(self.config.tolerance, 2.0 * self.noise_norm)
+        self.tolerance = max(self.config.stopping.tolerance, 2.0 * self.noise_norm)
 
     def precise_frames(self) -> int:
         """Frames to average for a precise measurement at rest (:func:`noise.precise_frames`)."""
-        return noise.precise_frames(self.noise_norm, self.config.tolerance, self.config.frames)
+        return noise.precise_frames(self.noise_norm, self.config.stopping.tolerance,
+                                    self.config.noise.frames)
 
     def sweep_frames(self, scale: float) -> int:
         """Frames to average at rest around a calibration sweep's moves of ``scale`` times the
@@ -123,7 +124,7 @@ class ServoCore(Progress):
     def damping(self) -> float:
         """The noise that damps a step (``servo.damping``): one frame's (``frame``), or that of
         :attr:`last`, its frames averaged (``measured``)."""
-        return self.floor() if self.config.damping == "measured" else self.noise_norm
+        return self.floor() if self.config.noise.damping == "measured" else self.noise_norm
 
     def floor(self) -> float:
         """The measurement noise in |omega| of :attr:`last` (its frames averaged)."""

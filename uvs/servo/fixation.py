@@ -51,7 +51,8 @@ class Fixation:
             err = self.error(loop)
             # the tolerance tightens as the rest of omega settles, so the run can converge
             rest = float(np.linalg.norm(loop.last.omega[loop.rows]))
-            if np.linalg.norm(err) < min(cfg.fixation_tolerance, max(rest, cfg.tolerance / 4)):
+            if np.linalg.norm(err) < min(cfg.fixation_tolerance,
+                                         max(rest, cfg.stopping.tolerance / 4)):
                 return
             if cfg.fixation_mode == "computed":
                 step = self._computed(loop.last)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from uvs.records import Actuators
-from uvs.servo.config import ServoConfig
+from uvs.servo.config import StepSettings
 
 
 def error_scale(norm: float, omega0: float, floor: float) -> float:
@@ -17,12 +17,12 @@ def error_scale(norm: float, omega0: float, floor: float) -> float:
 class StepLimits:
     """Per-actuator perturbation sizes, base step limits and the limits in force."""
 
-    def __init__(self, actuators: Actuators, config: ServoConfig):
-        self.config = config
+    def __init__(self, actuators: Actuators, steps: StepSettings):
+        self.steps = steps
         kinds = np.array([k == "translation" for k in actuators.kinds])
-        self.perturbation = np.where(kinds, config.perturbation_translation,
-                                     config.perturbation_rotation)
-        self.base = np.where(kinds, config.step_translation, config.step_rotation)
+        self.perturbation = np.where(kinds, steps.perturbation_translation,
+                                     steps.perturbation_rotation)
+        self.base = np.where(kinds, steps.limit_translation, steps.limit_rotation)
         self.current = self.base.copy()
 
     def clip(self, step: np.ndarray, axes: tuple[int, ...]) -> np.ndarray:
@@ -35,7 +35,7 @@ class StepLimits:
         """Adaptive limits (the paper, section 3.2): slow an axis whose full-limit move changes
         the appearance by more than ``change_high``, speed up one below ``change_low``.
         ``change`` is |d omega / d alpha_axis| on the servoed rows."""
-        cfg = self.config
+        cfg = self.steps
         if not cfg.adaptive:
             return
         change = change * self.current[axis]

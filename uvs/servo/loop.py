@@ -41,7 +41,7 @@ class ServoLoop(ServoCore):
         self._joints = joints  # an arm's joint readings (what its controller reports)
         self.joint_limits = None if actuators.limits is None \
             else np.asarray(actuators.limits, float)
-        self._stall = StallRule(config)
+        self._stall = StallRule(config.stopping)
         self._lost = 0
         self.recovered = False  # the last move lost a landmark and was undone
         self.band: Band | None = None  # the image's inner band, when keeping landmarks in view
@@ -65,8 +65,8 @@ class ServoLoop(ServoCore):
         if self.layout is None:
             self.layout = FeatureLayout.affine_for(first.omega.size)
         self.measure_noise(first)
-        if self.config.visibility and first.extents and first.image_size[0] > 0:
-            self.band = Band.of(first.image_size, self.config.visibility_margin,
+        if self.config.view.enabled and first.extents and first.image_size[0] > 0:
+            self.band = Band.of(first.image_size, self.config.view.margin,
                                 first.target_extents)
             self.note_estimate()
         self.omega0 = max(self.norm(), 1e-12)
@@ -91,8 +91,8 @@ class ServoLoop(ServoCore):
         """
         cfg = self.config
         assert self.layout is not None
-        start = noise.noise_start(first, self._sample, cfg.noise_samples, cfg.tolerance,
-                                  cfg.weighting, self.layout.servoed_rows(cfg.fixation))
+        start = noise.noise_start(first, self._sample, cfg.noise.samples, cfg.stopping.tolerance,
+                                  cfg.noise.weighting, self.layout.servoed_rows(cfg.fixation))
         try:  # no move is made: measured where the camera is
             next(start)
             raise AssertionError("a look-then-move noise sample moved")
@@ -127,8 +127,8 @@ class ServoLoop(ServoCore):
         ``frames`` > 1 averages that many frames taken at rest after the motion.
         """
         cfg = self.config
-        if self.moves >= cfg.max_moves:
-            raise Stop("max_moves", f"move budget of {cfg.max_moves} spent at |omega| = "
+        if self.moves >= cfg.stopping.max_moves:
+            raise Stop("max_moves", f"move budget of {cfg.stopping.max_moves} spent at |omega| = "
                        f"{self.norm():.3g}")
         command = np.asarray(command, float)
         note = "; ".join(n for n in (note, self._view_note) if n)
@@ -168,7 +168,8 @@ class ServoLoop(ServoCore):
         nan = np.full_like(self.last.omega, np.nan)
         yield self.record(command, kind, axis, nan, None, meas.reason)
         self._lost += 1
-        if self._lost > self.config.lost_grace or self.moves >= self.config.max_moves:
+        stopping = self.config.stopping
+        if self._lost > stopping.lost_grace or self.moves >= stopping.max_moves:
             raise Stop("lost", f"move {self.moves}: {meas.reason}")
         self._actuate(-command)
         self.moves += 1

@@ -75,7 +75,7 @@ class PerturbedController(ContinuousController):
     def _start_perturbation(self) -> None:
         j = self.axis
         size = self.perturbation[j] * error_scale(self.norm(), self.omega0,
-                                                  self.config.min_perturbation)
+                                                  self.config.steps.min_perturbation)
         # within half the limits: the trajectory has the other half
         out = pulse(size, self.motion.amax[j] / 2, self.motion.vmax[j] / 2, self.period)
         self._plan = out + [-v for v in out]

@@ -9,7 +9,7 @@ from typing import Protocol
 import numpy as np
 
 from uvs.records import Actuators
-from uvs.servo.config import ServoConfig
+from uvs.servo.config import ServoConfig, StopSettings
 from uvs.servo.limits import StepLimits
 
 
@@ -65,15 +65,16 @@ def check_end(loop: LoopState, norm: float) -> None:
     ``divergence.factor``."""
     cfg = loop.config
     if norm < loop.tolerance and loop.noise_norm > 0 and not loop.settling \
-            and cfg.settle_moves > 0 and loop.jacobian is not None:
+            and cfg.noise.settle_moves > 0 and loop.jacobian is not None:
         raise Settle(f"|omega| = {norm:.3g} < tolerance {loop.tolerance:.3g} (the measured "
                      f"noise floor)")
     if norm < loop.tolerance and not loop.settling:
         raise Stop("converged", f"|omega| = {norm:.3g} < tolerance {loop.tolerance:.3g}"
-                   + (" (the measured noise floor)" if loop.tolerance > cfg.tolerance else ""))
-    if norm > cfg.divergence_factor * loop.omega0:
+                   + (" (the measured noise floor)" if loop.tolerance > cfg.stopping.tolerance
+                      else ""))
+    if norm > cfg.stopping.divergence_factor * loop.omega0:
         raise Stop("diverged", f"move {loop.moves}: |omega| = {norm:.3g} exceeds "
-                   f"{cfg.divergence_factor:g} x its initial {loop.omega0:.3g}")
+                   f"{cfg.stopping.divergence_factor:g} x its initial {loop.omega0:.3g}")
 
 
 class StallRule:
@@ -81,9 +82,9 @@ class StallRule:
     cycles without a new best |omega|, the run ends ``diverged`` if |omega| is rising over
     those cycles, else ``stalled``, saying what limits it."""
 
-    def __init__(self, config: ServoConfig):
+    def __init__(self, stopping: StopSettings):
         self.best = np.inf  # the best |omega| at the end of a cycle
-        self.norms: deque[float] = deque(maxlen=config.divergence_cycles)
+        self.norms: deque[float] = deque(maxlen=stopping.divergence_cycles)
         self.stalled = 0  # cycles since the last new best
 
     def end_cycle(self, loop: LoopState) -> None:
@@ -93,7 +94,7 @@ class StallRule:
             self.best, self.stalled = norm, 0
             return
         self.stalled += 1
-        cycles = loop.config.divergence_cycles
+        cycles = loop.config.stopping.divergence_cycles
         if self.stalled < cycles:
             return
         if rising(list(self.norms), self.best):
@@ -120,8 +121,8 @@ def limiting(loop: LoopState) -> str:
         notes.append(f"the estimated Jacobian's condition number is {cond:.3g}"
                      + (" (near-singular: some motion barely changes omega)"
                         if cond > 1e3 else ""))
-    low = loop.limits.current <= loop.limits.base / loop.config.limit_range * (1 + 1e-9)
-    if loop.config.adaptive and np.any(low):
+    low = loop.limits.current <= loop.limits.base / loop.config.steps.limit_range * (1 + 1e-9)
+    if loop.config.steps.adaptive and np.any(low):
         names = [loop.actuators.names[j] for j in np.flatnonzero(low)]
         notes.append("step limits at their floor on " + ", ".join(names))
     if not notes:

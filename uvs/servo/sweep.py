@@ -16,7 +16,7 @@ from uvs.servo.noise import NOISE_MARGIN
 
 def error_scale(loop: ServoCore) -> float:
     """Fraction by which perturbations shrink: the remaining error, within limits."""
-    return limits.error_scale(loop.norm(), loop.omega0, loop.config.min_perturbation)
+    return limits.error_scale(loop.norm(), loop.omega0, loop.config.steps.min_perturbation)
 
 
 def perturbation_size(loop: ServoCore, axis: int, column: np.ndarray | None = None,
@@ -35,7 +35,7 @@ def perturbation_size(loop: ServoCore, axis: int, column: np.ndarray | None = No
             size = min(spec_size, fraction * loop.norm() / gain)
     # never below min_perturbation x the spec's size, nor (with an estimate) below the move
     # whose effect is NOISE_MARGIN times the measured noise: noise would swamp it
-    floor = loop.config.min_perturbation * spec_size
+    floor = loop.config.steps.min_perturbation * spec_size
     if column is not None and loop.noise_norm > 0:
         gain = float(np.linalg.norm(column[loop.rows]))
         if gain > 0:

@@ -24,7 +24,14 @@ from pydantic import BaseModel, Field, ValidationError, field_validator, model_v
 from uvs.errors import SpecError
 from uvs.geometry import euler_to_matrix, look_at, transform
 from uvs.layout import PERSPECTIVE_GAIN, FeatureLayout
-from uvs.servo.config import ServoConfig
+from uvs.servo.config import (
+    NoiseSettings,
+    ServoConfig,
+    StepSettings,
+    StopSettings,
+    TimingSettings,
+    ViewSettings,
+)
 from uvs.spec.file import load_yaml, read_text
 from uvs.spec.robot import RobotSpec
 from uvs.spec.types import Angle, Length, Rot3, Strict, Vec3
@@ -518,26 +525,27 @@ def servo_config_of(s: ServoSpec, weighting: str, visibility: bool,
     """The controller's settings from a spec's ``servo`` section (``weighting`` resolved, the
     view-keeping step on or off, the robot's velocity and acceleration limits)."""
     return ServoConfig(
-        method=s.method,
-        perturbation_translation=s.perturbation.translation,
-        perturbation_rotation=s.perturbation.rotation,
-        step_translation=s.step_limit.translation, step_rotation=s.step_limit.rotation,
-        adaptive=s.step_limit.adaptive, grow=s.step_limit.grow, shrink=s.step_limit.shrink,
-        change_high=s.step_limit.change_high, change_low=s.step_limit.change_low,
-        limit_range=s.step_limit.range, tolerance=s.tolerance, max_moves=s.max_moves,
-        initial_motion=s.initial_motion, fixation=s.fixation, fixation_mode=s.fixation_mode,
-        fixation_tolerance=s.fixation_tolerance, gain=s.gain, excitation=s.excitation,
-        min_perturbation=s.min_perturbation, divergence_cycles=s.divergence.cycles,
-        divergence_factor=s.divergence.factor, lost_grace=s.lost_grace,
-        weighting=weighting, damping=s.damping, noise_samples=s.noise_samples,
-        settle_moves=s.settle_moves, frames=s.frames,
-        joint_limits=s.joint_limits, target_motion=s.target_motion,
-        timing=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
-        exposure=s.timing.exposure, latency_compensation=s.latency_compensation,
-        max_velocity=_tuple(max_velocity),
-        max_acceleration=_tuple(max_acceleration),
-        visibility=visibility,
-        visibility_margin=s.visibility.margin)
+        method=s.method, initial_motion=s.initial_motion, fixation=s.fixation,
+        fixation_mode=s.fixation_mode, fixation_tolerance=s.fixation_tolerance, gain=s.gain,
+        excitation=s.excitation, joint_limits=s.joint_limits, target_motion=s.target_motion,
+        steps=StepSettings(
+            perturbation_translation=s.perturbation.translation,
+            perturbation_rotation=s.perturbation.rotation,
+            limit_translation=s.step_limit.translation, limit_rotation=s.step_limit.rotation,
+            adaptive=s.step_limit.adaptive, grow=s.step_limit.grow, shrink=s.step_limit.shrink,
+            change_high=s.step_limit.change_high, change_low=s.step_limit.change_low,
+            limit_range=s.step_limit.range, min_perturbation=s.min_perturbation),
+        noise=NoiseSettings(weighting=weighting, damping=s.damping, samples=s.noise_samples,
+                            settle_moves=s.settle_moves, frames=s.frames),
+        stopping=StopSettings(tolerance=s.tolerance, max_moves=s.max_moves,
+                              divergence_cycles=s.divergence.cycles,
+                              divergence_factor=s.divergence.factor, lost_grace=s.lost_grace),
+        view=ViewSettings(enabled=visibility, margin=s.visibility.margin),
+        timing=TimingSettings(mode=s.timing.mode, rate=s.timing.rate, latency=s.timing.latency,
+                              exposure=s.timing.exposure,
+                              latency_compensation=s.latency_compensation,
+                              max_velocity=_tuple(max_velocity),
+                              max_acceleration=_tuple(max_acceleration)))
 
 
 def _key_path(loc: tuple[Any, ...]) -> str:

@@ -25,7 +25,7 @@ def initial_motion(c: ServoLoop) -> Generator[Move, None, np.ndarray]:
         return velocity
     assert c.layout is not None
     div = c.layout.mean(c.last.omega, "div")
-    if abs(div) < c.config.tolerance:
+    if abs(div) < c.config.stopping.tolerance:
         return velocity
     velocity[opt] = -np.sign(div) * c.step_limit[opt] * INITIAL_SPEED
     yield from c.move(velocity.copy(), "initial", axis=opt, note=f"div = {div:.3g}")
