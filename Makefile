@@ -31,8 +31,11 @@ node-mcap: $(NODE_STAMP)
 # Two workers (xdist) that steal work, so a long test does not end the run alone; bytecode
 # cached even where the environment says not to (PYTHONDONTWRITEBYTECODE): every worker and
 # every command a test starts would compile uvs and rewrite the tests again.
+# uvs's and the tests' bytecode compiled once first (0.5 s): from a fresh clone the two workers
+# and every command a test starts compiled the same modules again, pytest 69 s against 60 s.
 test: $(STAMP)
 	-@$(MAKE) --no-print-directory node-mcap
+	$(BIN)/python -m compileall -q -j 0 uvs tests benchmarks tools
 	PYTHONDONTWRITEBYTECODE= MPLBACKEND=Agg $(BIN)/python -m pytest -n auto --dist worksteal
 
 lint: $(STAMP)
