@@ -20,12 +20,12 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from precision_bound import frames_for, one_frame_covariance
+from precision_bound import add_bound_options, frames_for, one_frame_covariance, start_distances
 
 from uvs.bench.executors import run_jobs
 from uvs.bench.intervals import wilson
 from uvs.bench.published import Table
-from uvs.bench.trials import make_jobs, random_starts, with_method
+from uvs.bench.trials import make_jobs, with_method
 from uvs.spec.schema import load_spec, with_appearance
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,10 +40,7 @@ def main() -> None:
     ap.add_argument("--method", default="broyden")
     ap.add_argument("--damping", default="measured", choices=("frame", "measured"))
     ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--samples", type=int, default=4000, help="noisy frames for omega's "
-                    "covariance at each noise level")
-    ap.add_argument("--draws", type=int, default=4000, help="pose-error draws per start")
-    ap.add_argument("--report", help="write the table to this Markdown report as well")
+    add_bound_options(ap)
     args = ap.parse_args()
     spec, _ = load_spec(args.spec)
     spec = with_method(with_appearance(spec, args.appearance, args.spec), args.method,
@@ -53,9 +50,7 @@ def main() -> None:
                   "| --- " * 10 + "|")
     table.seeds.append(f"{spec.seed} ({spec.name}, {args.appearance})")
     rng = np.random.default_rng(spec.seed)
-    target = spec.cam2world("target")[:3, 3]
-    distances = np.array([np.linalg.norm(p[:3, 3] - target)
-                          for p in random_starts(spec, args.starts, rng=spec.seed)])
+    distances = start_distances(spec, args.starts)
     for noise in (float(v) for v in args.noise.split(",")):
         trials = run_jobs(make_jobs(spec, [args.method], [noise], args.starts), jobs=args.jobs)
         ok = sum(t.success for t in trials)

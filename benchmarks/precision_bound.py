@@ -82,6 +82,21 @@ def frames_for(rate: float, errors: np.ndarray, distances: np.ndarray) -> float:
     return hi
 
 
+def add_bound_options(ap: argparse.ArgumentParser) -> None:
+    """The bound's sampling options, and --report (this script's and frames_bound.py's)."""
+    ap.add_argument("--samples", type=int, default=4000, help="noisy frames for omega's "
+                    "covariance at each noise level")
+    ap.add_argument("--draws", type=int, default=4000, help="pose-error draws per start")
+    ap.add_argument("--report", help="write the table to this Markdown report as well")
+
+
+def start_distances(spec, starts: int) -> np.ndarray:
+    """The start-target distances of the bench's first ``starts`` seeded starts."""
+    target = spec.cam2world("target")[:3, 3]
+    return np.array([np.linalg.norm(p[:3, 3] - target)
+                     for p in random_starts(spec, starts, rng=spec.seed)])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     # fig3b is fig3a's landmark, target and starts with fixation: the frames tell the same
@@ -91,10 +106,7 @@ def main() -> None:
     ap.add_argument("--noise", default="0.5,1,2")
     ap.add_argument("--frames", default="1,64,512", help="frames whose bound success is shown")
     ap.add_argument("--starts", type=int, default=200)
-    ap.add_argument("--samples", type=int, default=4000, help="noisy frames for omega's "
-                    "covariance at each noise level")
-    ap.add_argument("--draws", type=int, default=4000, help="pose-error draws per start")
-    ap.add_argument("--report", help="write the table to this Markdown report as well")
+    add_bound_options(ap)
     args = ap.parse_args()
     frames = [int(f) for f in args.frames.split(",")]
     table = Table(
@@ -108,9 +120,7 @@ def main() -> None:
         spec = with_appearance(spec, appearance, path)
         table.seeds.append(f"{spec.seed} ({spec.name}, {appearance})")
         rng = np.random.default_rng(spec.seed)
-        target = spec.cam2world("target")[:3, 3]
-        distances = np.array([np.linalg.norm(p[:3, 3] - target)
-                              for p in random_starts(spec, args.starts, rng=spec.seed)])
+        distances = start_distances(spec, args.starts)
         for noise in (float(v) for v in args.noise.split(",")):
             cov, sv, noise_norm = one_frame_covariance(spec, noise, args.samples)
             errors = rng.multivariate_normal(np.zeros(6), cov, args.draws)
