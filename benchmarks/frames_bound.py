@@ -17,10 +17,10 @@ using its frames as well as they can be used. Ground truth is used for the bound
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
-from precision_bound import add_bound_options, frames_for, one_frame_covariance, start_distances
 
 from uvs.bench.executors import run_jobs
 from uvs.bench.intervals import wilson
@@ -28,7 +28,16 @@ from uvs.bench.published import Table
 from uvs.bench.trials import make_jobs, with_method
 from uvs.spec.schema import load_spec, with_appearance
 
-ROOT = Path(__file__).resolve().parents[1]
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))  # run by path, or again by tools/reports.py
+
+from precision_bound import (  # noqa: E402
+    add_bound_options,
+    frames_for,
+    one_frame_covariance,
+    start_distances,
+)
 
 
 def main() -> None:
