@@ -87,7 +87,8 @@ def unsourced(page: Path) -> list[str]:
 
 @pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
 def test_every_prose_figure_comes_from_a_report_of_its_page(page):
-    assert not unsourced(page), "\n".join(unsourced(page))
+    missing = unsourced(page)
+    assert not missing, "\n".join(missing)
 
 
 def test_the_scan_finds_figures_and_their_sources(tmp_path):

@@ -39,11 +39,6 @@ from uvs.servo.settle import settle
 from uvs.servo.stopping import Stop
 from uvs.servo.sweep import calibrate
 
-
-class _End(Exception):
-    """The run ended (:attr:`ContinuousController.outcome` says how)."""
-
-
 GAIN = 2.0  # per second: the error's correction, -GAIN pinv(L) omega (times servo.gain)
 FIXATION_GAIN = 4.0  # per second: the fixation error's decay, with servo.fixation
 # The secant update waits until the motion since its last update is this long (in
@@ -158,9 +153,8 @@ class ContinuousController(ServoCore):
         """Send the velocity for one frame period, take the next frame, learn from it (with
         ``learn``: the estimate's update, :meth:`_learn`), record it."""
         if self.frames >= self.config.stopping.max_moves:
-            self.end("max_moves", f"frame budget of {self.config.stopping.max_moves} spent at "
-                      f"|omega| = {self.norm():.3g}")
-            raise _End
+            raise Stop("max_moves", f"frame budget of {self.config.stopping.max_moves} spent "
+                       f"at |omega| = {self.norm():.3g}")
         end = self.motion.shape(wanted)
         displacement = self.motion.commit(end)
         self._actuate(end)
@@ -172,9 +166,8 @@ class ContinuousController(ServoCore):
                                                       ok=False, reason=meas.reason)
             yield self._record(displacement, kind, axis, meas.reason or "omega not finite",
                                None)
-            self.end("lost" if not meas else "diverged",
-                      f"frame {self.frames}: {meas.reason or 'omega not finite'}", float("nan"))
-            raise _End
+            raise Stop("lost" if not meas else "diverged",
+                       f"frame {self.frames}: {meas.reason or 'omega not finite'}", float("nan"))
         self.last, self.last_frames = meas, 1
         self._seen(meas)
         self.seen(self.norm())
@@ -229,10 +222,8 @@ class ContinuousController(ServoCore):
     def run(self) -> Iterator[Move]:
         try:
             yield from self._run()
-        except _End:
-            pass
         except Stop as stop:
-            self.end(stop.status, stop.reason)
+            self.end(stop.status, stop.reason, stop.norm)
         if self.outcome is None:  # pragma: no cover - every path sets it
             self.end("interrupted", "")
 

@@ -62,4 +62,4 @@ class Controller(ServoLoop):
             except Settle as reached:
                 yield from settle(self, self.fixation, reached.reason)
         except Stop as stop:
-            self.end(stop.status, stop.reason)
+            self.end(stop.status, stop.reason, stop.norm)

@@ -37,9 +37,10 @@ class LoopState(Protocol):
 class Stop(Exception):
     """Ends a run: raised inside the move machinery, caught by the controller."""
 
-    def __init__(self, status: str, reason: str):
+    def __init__(self, status: str, reason: str, norm: float | None = None):
         super().__init__(reason)
         self.status, self.reason = status, reason
+        self.norm = norm  # |omega| the run ends at; None: the controller's last
 
 
 class Settle(Exception):
