@@ -55,8 +55,36 @@ def apply(a2b: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 def motion(translation, rotation_deg) -> np.ndarray:
     """(4, 4) rigid motion: translation plus a rotation vector given in degrees."""
-    rot = Rotation.from_rotvec(np.deg2rad(np.asarray(rotation_deg, float))).as_matrix()
+    rot = rotvec_matrix(np.deg2rad(np.asarray(rotation_deg, float)).tolist())
     return transform(rot, np.asarray(translation, float))
+
+
+def rotvec_matrix(rotvec: list[float]) -> np.ndarray:
+    """(3, 3) rotation of a rotation vector (radians), in plain floats: the same operations as
+    scipy's ``Rotation.from_rotvec(v).as_matrix()`` (the half-angle quaternion, its Taylor
+    series below 1e-3 rad), so the same bits (tests/test_geometry.py), in 3 us against 31.
+    """
+    a, b, c = rotvec
+    angle = math.sqrt(a * a + b * b + c * c)
+    if angle <= 1e-3:
+        angle2 = angle * angle
+        scale = 0.5 - angle2 / 48 + angle2 * angle2 / 3840
+    else:
+        scale = math.sin(angle / 2) / angle
+    x, y, z, w = scale * a, scale * b, scale * c, math.cos(angle / 2)
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    return np.array([[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+                     [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
+                     [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]])
+
+
+def norm(v: np.ndarray) -> float:
+    """|v| of a 1-D float array: what ``np.linalg.norm`` computes for one (the square root of
+    ``v @ v`` of it made contiguous: a strided dot sums in another order), the same bits,
+    without its checks (0.8 us against 2.5)."""
+    v = v.ravel(order="K")
+    return math.sqrt(v.dot(v))
 
 
 def rotation_angle_deg(a2world: np.ndarray, b2world: np.ndarray) -> float:

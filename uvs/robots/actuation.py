@@ -21,10 +21,9 @@ class Actuation:
         self.rng = np.random.default_rng(rng)
         self.input = np.zeros(count)  # where the drive has been commanded to
         self.output = np.zeros(count)  # where the actuator is: within play / 2 of the input
-
-    @property
-    def perfect(self) -> bool:
-        return bool(np.all(self.scale == 1.0) and self.noise == 0 and not np.any(self.play))
+        # its settings are fixed: whether it moves exactly as commanded is decided once
+        self.perfect = bool(np.all(self.scale == 1.0) and self.noise == 0
+                            and not np.any(self.play))
 
     def execute(self, command: np.ndarray) -> np.ndarray:
         command = np.asarray(command, float)

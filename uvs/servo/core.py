@@ -30,6 +30,7 @@ from collections.abc import Callable, Generator
 
 import numpy as np
 
+from uvs.geometry import norm
 from uvs.layout import FeatureLayout
 from uvs.records import Actuators, Measurement, Move
 from uvs.servo import noise
@@ -143,7 +144,7 @@ class ServoCore(Progress):
 
     def adapt(self, axis: int, column: np.ndarray) -> None:
         """Adaptive step limits from an axis' estimated column."""
-        self.limits.adapt(axis, float(np.linalg.norm(column[self.rows])))
+        self.limits.adapt(axis, norm(column[self.rows]))
 
     def solve(self, jac: np.ndarray, damping: float | None = None,
               shrink: bool = False) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uvs.geometry import norm
 from uvs.servo.noise import NOISE_MARGIN
 
 REJECT_RATIO = 5.0  # a secant update whose residual is this many times its change: not made
@@ -64,15 +65,15 @@ class Secant:
             unit = step / self.scale
             if float(unit @ unit) < 1e-6:
                 return None
-            if np.linalg.norm((jac @ step)[rows]) < NOISE_MARGIN * noise_norm:
+            if norm((jac @ step)[rows]) < NOISE_MARGIN * noise_norm:
                 return None  # the motion's effect would be lost in the measurement noise
             residual = change - jac @ step
-            size = float(np.linalg.norm(change[rows]))
+            size = norm(change[rows])
         else:
             residual = change - jac @ step - drift * elapsed
-            size = max(float(np.linalg.norm(change[rows])),
-                       float(np.linalg.norm(drift[rows])) * elapsed)
-        if np.linalg.norm(residual[rows]) > REJECT_RATIO * size:
+            size = max(norm(change[rows]),
+                       norm(drift[rows]) * elapsed)
+        if norm(residual[rows]) > REJECT_RATIO * size:
             self.rejected += 1
             return None
         self.rejected = 0

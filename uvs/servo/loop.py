@@ -142,7 +142,7 @@ class ServoLoop(ServoCore):
         self._lost = 0
         self._judge_view(command, meas)
         self.last_frames = frames
-        if not np.all(np.isfinite(meas.omega)):
+        if not np.isfinite(meas.omega).all():
             yield self.record(command, kind, axis, meas.omega, None, "omega not finite")
             raise Stop("diverged", f"move {self.moves}: omega is not finite")
         updated = update(meas) if update is not None else None

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uvs.geometry import norm
 from uvs.records import Measurement, Outcome
 
 
@@ -21,7 +22,7 @@ class Progress:
 
     def norm(self) -> float:
         """|omega| of the last measurement."""
-        return float(np.linalg.norm(self.last.omega))
+        return norm(self.last.omega)
 
     def seen(self, norm: float) -> None:
         """A measured |omega|: the best so far where it is below every earlier one."""

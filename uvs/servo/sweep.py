@@ -7,6 +7,7 @@ from collections.abc import Generator
 
 import numpy as np
 
+from uvs.geometry import norm
 from uvs.records import Measurement, Move
 from uvs.servo import limits
 from uvs.servo.core import ServoCore
@@ -30,14 +31,14 @@ def perturbation_size(loop: ServoCore, axis: int, column: np.ndarray | None = No
     spec_size = loop.perturbation[axis]
     size = spec_size * error_scale(loop)
     if column is not None:
-        gain = float(np.linalg.norm(column[loop.rows]))
+        gain = norm(column[loop.rows])
         if gain > 0:
             size = min(spec_size, fraction * loop.norm() / gain)
     # never below min_perturbation x the spec's size, nor (with an estimate) below the move
     # whose effect is NOISE_MARGIN times the measured noise: noise would swamp it
     floor = loop.config.steps.min_perturbation * spec_size
     if column is not None and loop.noise_norm > 0:
-        gain = float(np.linalg.norm(column[loop.rows]))
+        gain = norm(column[loop.rows])
         if gain > 0:
             floor = max(floor, NOISE_MARGIN * loop.noise_norm / gain)
     return min(max(size, floor), spec_size)
@@ -83,7 +84,7 @@ def calibrate(loop: ServoCore, sign: float = 1.0, scale: float = 1.0,
             cmd = np.zeros(loop.actuators.count)
             cmd[j] = delta
             yield from loop.displace(cmd, "calibration", axis=j, update=update, frames=frames)
-            effect = float(np.linalg.norm((loop.last.omega - before)[loop.rows]))
+            effect = norm((loop.last.omega - before)[loop.rows])
             if not loop.redo_in_noise or effect >= NOISE_MARGIN * loop.floor() \
                     or abs(total - 2 * delta) > loop.step_limit[j]:
                 break

@@ -25,14 +25,20 @@ class Affine:
 
 def fixation_point(centroids: Sequence[np.ndarray]) -> np.ndarray:
     """(2,) the fixation point: the mean of the landmarks' (2,) image centroids."""
-    return np.mean(centroids, axis=0)
+    return mean_rows(np.asarray(centroids, float))
+
+
+def mean_rows(a: np.ndarray) -> np.ndarray:
+    """The mean of a 2-D array's rows: ``a.mean(axis=0)``'s sum and division, the same bits,
+    without its checks (1.5 us against 8; a measurement takes several)."""
+    return a.sum(axis=0) / len(a)
 
 
 def affine_from_points(target: np.ndarray, current: np.ndarray) -> Affine:
     """Least-squares affine map from (N, 2) target points to matched (N, 2) current points."""
     target = np.asarray(target, float)
     current = np.asarray(current, float)
-    ct, cc = target.mean(axis=0), current.mean(axis=0)
+    ct, cc = mean_rows(target), mean_rows(current)
     a, b = target - ct, current - cc
     sol, *_ = np.linalg.lstsq(a, b, rcond=None)
     return Affine(matrix=sol.T, translation=cc - ct)

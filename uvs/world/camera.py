@@ -88,7 +88,7 @@ def depths(points_world: np.ndarray, cam2world: np.ndarray) -> np.ndarray:
 
 def in_front(points_world: np.ndarray, cam2world: np.ndarray) -> bool:
     """Every point strictly in front of the camera (positive depth)."""
-    return bool(np.all(depths(points_world, cam2world) > 0))
+    return bool((depths(points_world, cam2world) > 0).all())
 
 
 def in_image(uv: np.ndarray, intrinsics: Intrinsics) -> bool:

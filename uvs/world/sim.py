@@ -14,13 +14,13 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.layout import PERSPECTIVE_GAIN
 from uvs.records import Measurement
-from uvs.vision.affine import fixation_point
+from uvs.vision.affine import fixation_point, mean_rows
 from uvs.vision.contours import ContourFeatures
 from uvs.vision.extractor import contour_extractor, designated_extractor
 from uvs.vision.projective import appearance_of
 from uvs.vision.texture import TextureFeatures
 from uvs.vision.tracking import MARGIN_FRACTION, MARGIN_PX, TrackedContours
-from uvs.world.camera import Intrinsics, in_front, in_image, project
+from uvs.world.camera import Intrinsics, in_front, in_image, project_camera, to_camera
 from uvs.world.frames import Box, Clean, Frames
 from uvs.world.landmarks import Landmark
 from uvs.world.render import coverage, degrade, image_polygon, render, render_view
@@ -196,10 +196,10 @@ class Scene:
         """(N_i, 2) pixel positions of each landmark's vertices; None if one is not visible."""
         out = []
         for lm in self.landmarks:
-            world = lm.world_vertices()
-            if not in_front(world, cam2world):
+            camera = to_camera(lm.world_vertices(), cam2world)  # once for depth and pixels
+            if not (camera[:, 2] > 0).all():
                 return None
-            uv = project(world, cam2world, self.intrinsics)
+            uv = project_camera(camera, self.intrinsics)
             if noise and self.pixel_noise > 0:
                 uv = uv + self.rng.normal(0.0, self.pixel_noise, uv.shape)
             out.append(uv)
@@ -228,7 +228,7 @@ class Scene:
                                        reason=f"landmark {i} is partly outside the image")
         omega = np.concatenate([appearance_of(t, p, w, self.appearance, self.gain)
                                 for t, p in zip(self.target_points, pts, strict=True)])
-        point = fixation_point([p.mean(axis=0) for p in pts])
+        point = fixation_point([mean_rows(p) for p in pts])
         return Measurement(omega, fixation_point=point, fixation_target=self.fixation_target,
                            points=tuple(pts), extents=tuple(pts),
                            target_extents=tuple(self.target_points),

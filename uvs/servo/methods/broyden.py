@@ -9,6 +9,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from uvs.geometry import norm
 from uvs.records import Measurement, Move
 from uvs.servo.estimate import Secant
 from uvs.servo.fixation import Fixation
@@ -127,15 +128,15 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
             cmd, step = kept, kept[list(c.axes)]
             fix_part = kept[list(c.fixation_axes)] if c.fixation_axes else fix_part
         expected = before + jac @ step + (0.0 if drift is None else drift)
-        predicted = float(np.linalg.norm(before[rows]) - np.linalg.norm(expected[rows]))
+        predicted = norm(before[rows]) - norm(expected[rows])
         fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
 
         yield from c.move(cmd, "step", update=updater(c, secant, jac, step, before, fixing))
         if c.recovered:  # the step lost sight of a landmark and was undone: be more careful
             trust.lost()
         else:
-            actual = float(np.linalg.norm(before[rows]) - np.linalg.norm(c.last.omega[rows]))
+            actual = norm(before[rows]) - norm(c.last.omega[rows])
             # tracking, a prediction within the target's own motion in a move is untestable
             trust.judge(predicted, actual, c.noise_norm if drift is None else
-                        max(c.noise_norm, float(np.linalg.norm(drift[rows]))))
+                        max(c.noise_norm, norm(drift[rows])))
         c.end_cycle()

@@ -1,0 +1,37 @@
+"""The plain-float shortcuts of the hot path give numpy's and scipy's own bits."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from uvs.geometry import motion, norm, rotvec_matrix
+from uvs.vision.affine import fixation_point, mean_rows
+
+
+@pytest.mark.parametrize("size", [0.0, 1e-7, 1e-4, 9e-4, 1e-3, 1.1e-3, 0.05, 1.0, 3.0, 7.0])
+def test_rotvec_matrix_is_scipys_bit_for_bit(size):
+    rng = np.random.default_rng(int(size * 1e7) % 2**32)
+    for _ in range(500):
+        v = rng.normal(size=3)
+        v = v / np.linalg.norm(v) * size * rng.uniform(0.5, 1.5)
+        np.testing.assert_array_equal(rotvec_matrix(v.tolist()),
+                                      Rotation.from_rotvec(v).as_matrix())
+
+
+def test_motion_rotates_by_degrees():
+    m = motion([1.0, 2.0, 3.0], [0.0, 0.0, 90.0])
+    np.testing.assert_allclose(m[:3, :3] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-15)
+    np.testing.assert_array_equal(m[:3, 3], [1.0, 2.0, 3.0])
+
+
+def test_norm_and_mean_rows_are_numpys_bit_for_bit():
+    rng = np.random.default_rng(3)
+    for n in range(1, 30):
+        v = rng.normal(size=n) * 10.0 ** rng.uniform(-8, 8)
+        assert norm(v) == np.linalg.norm(v)
+        assert norm(v[::2]) == np.linalg.norm(v[::2])  # a strided view
+        a = rng.normal(size=(n, 2)) * 10.0 ** rng.uniform(-3, 3)
+        np.testing.assert_array_equal(mean_rows(a), a.mean(axis=0))
+        centroids = list(a[: n % 4 + 1])
+        np.testing.assert_array_equal(fixation_point(centroids), np.mean(centroids, axis=0))
+    assert np.isnan(norm(np.array([1.0, np.nan])))  # a lost landmark's omega
