@@ -35,3 +35,29 @@ def test_norm_and_mean_rows_are_numpys_bit_for_bit():
         centroids = list(a[: n % 4 + 1])
         np.testing.assert_array_equal(fixation_point(centroids), np.mean(centroids, axis=0))
     assert np.isnan(norm(np.array([1.0, np.nan])))  # a lost landmark's omega
+
+
+def test_cross_and_look_at_are_numpys_bit_for_bit():
+    from uvs.geometry import cross, look_at
+
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        a, b = rng.normal(size=3) * 100, rng.normal(size=3)
+        np.testing.assert_array_equal(cross(a.tolist(), b.tolist()), np.cross(a, b))
+        pos, at = rng.normal(size=3) * 50, rng.normal(size=3)
+        z = (at - pos) / np.linalg.norm(at - pos)
+        up = np.array([0.0, -1.0, 0.0])
+        down = -(up - np.dot(up, z) * z)
+        y = down / np.linalg.norm(down)
+        np.testing.assert_array_equal(look_at(pos, at)[:3, :3],
+                                      np.column_stack([np.cross(y, z), y, z]))
+
+
+def test_euler_to_matrix_is_scipys_and_a_fresh_array():
+    from uvs.geometry import euler_to_matrix
+
+    m = euler_to_matrix([10.0, -20.0, 30.0])
+    np.testing.assert_array_equal(
+        m, Rotation.from_euler("xyz", [10.0, -20.0, 30.0], degrees=True).as_matrix())
+    m[0, 0] = 99.0  # the caller's copy: the next call is not changed by it
+    assert euler_to_matrix((10, -20, 30))[0, 0] != 99.0
