@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from uvs.geometry import motion, norm, rotvec_matrix
-from uvs.vision.affine import fixation_point, mean_rows
+from uvs.geometry import motion, rotvec_matrix
+from uvs.vectors import mean_rows, norm
+from uvs.vision.affine import fixation_point
 
 
 @pytest.mark.parametrize("size", [0.0, 1e-7, 1e-4, 9e-4, 1e-3, 1.1e-3, 0.05, 1.0, 3.0, 7.0])

@@ -9,11 +9,12 @@ import uvs
 ROOT = Path(uvs.__file__).parent
 
 # From the bottom up. The vocabulary is the modules at the top of uvs/ (errors, geometry,
-# records, layout, ramp): every stage may use them, they use no stage.
+# records, layout, ramp, vectors): every stage may use them, they use no stage.
 # api is the public face (uvs.api, reached lazily from the package as uvs.run, ...).
 LAYERS = ["vocabulary", "vision", "world", "robots", "servo", "baselines", "rigs", "spec",
           "log", "runs", "bench", "plots", "api", "cli"]
-VOCABULARY = {"uvs", "uvs.errors", "uvs.geometry", "uvs.records", "uvs.layout", "uvs.ramp"}
+VOCABULARY = {"uvs", "uvs.errors", "uvs.geometry", "uvs.records", "uvs.layout", "uvs.ramp",
+              "uvs.vectors"}
 
 
 def module_name(path: Path) -> str:

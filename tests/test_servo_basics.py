@@ -81,7 +81,8 @@ def test_controller_sees_no_ground_truth():
         imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
         allowed = {"__future__", "collections", "collections.abc", "dataclasses", "functools",
                    "math", "numpy", "typing",
-                   "uvs.errors", "uvs.records", "uvs.layout", "uvs.ramp", *SERVO_MODULES}
+                   "uvs.errors", "uvs.records", "uvs.layout", "uvs.ramp", "uvs.vectors",
+                   *SERVO_MODULES}
         assert imported <= allowed, (module, imported - allowed)
 
 

@@ -8,6 +8,8 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from uvs.vectors import norm
+
 
 def transform(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     """Homogeneous (4, 4) transform from a (3, 3) rotation and a (3,) translation."""
@@ -90,14 +92,6 @@ def rotvec_matrix(rotvec: list[float]) -> np.ndarray:
     return np.array([[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
                      [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
                      [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]])
-
-
-def norm(v: np.ndarray) -> float:
-    """|v| of a 1-D float array: what ``np.linalg.norm`` computes for one (the square root of
-    ``v @ v`` of it made contiguous: a strided dot sums in another order), the same bits,
-    without its checks (0.8 us against 2.5)."""
-    v = v.ravel(order="K")
-    return math.sqrt(v.dot(v))
 
 
 def rotation_angle_deg(a2world: np.ndarray, b2world: np.ndarray) -> float:

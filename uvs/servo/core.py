@@ -30,13 +30,13 @@ from collections.abc import Callable, Generator
 
 import numpy as np
 
-from uvs.geometry import norm
 from uvs.layout import FeatureLayout
 from uvs.records import Actuators, Measurement, Move
 from uvs.servo import noise
 from uvs.servo.config import ServoConfig
 from uvs.servo.limits import StepLimits
 from uvs.servo.progress import Progress
+from uvs.vectors import norm
 
 MoveGen = Generator[Move, None, Measurement]
 Update = Callable[[Measurement], "int | None"]

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from uvs.geometry import norm
 from uvs.servo.noise import NOISE_MARGIN
+from uvs.vectors import norm
 
 REJECT_RATIO = 5.0  # a secant update whose residual is this many times its change: not made
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from uvs.geometry import norm
 from uvs.records import Measurement, Outcome
+from uvs.vectors import norm
 
 
 class Progress:

@@ -7,12 +7,12 @@ from collections.abc import Generator
 
 import numpy as np
 
-from uvs.geometry import norm
 from uvs.records import Measurement, Move
 from uvs.servo import limits
 from uvs.servo.core import ServoCore
 from uvs.servo.estimate import difference_column
 from uvs.servo.noise import NOISE_MARGIN
+from uvs.vectors import norm
 
 
 def error_scale(loop: ServoCore) -> float:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvs.layout import AFFINE as LABELS  # noqa: F401 - the names of one block
+from uvs.vectors import mean_rows
 
 
 @dataclass(frozen=True)
@@ -26,12 +27,6 @@ class Affine:
 def fixation_point(centroids: Sequence[np.ndarray]) -> np.ndarray:
     """(2,) the fixation point: the mean of the landmarks' (2,) image centroids."""
     return mean_rows(np.asarray(centroids, float))
-
-
-def mean_rows(a: np.ndarray) -> np.ndarray:
-    """The mean of a 2-D array's rows: ``a.mean(axis=0)``'s sum and division, the same bits,
-    without its checks (1.5 us against 8; a measurement takes several)."""
-    return a.sum(axis=0) / len(a)
 
 
 def affine_from_points(target: np.ndarray, current: np.ndarray) -> Affine:

@@ -14,7 +14,8 @@ import numpy as np
 from uvs.errors import TargetViewError
 from uvs.layout import PERSPECTIVE_GAIN
 from uvs.records import Measurement
-from uvs.vision.affine import fixation_point, mean_rows
+from uvs.vectors import mean_rows
+from uvs.vision.affine import fixation_point
 from uvs.vision.contours import ContourFeatures
 from uvs.vision.extractor import contour_extractor, designated_extractor
 from uvs.vision.projective import appearance_of

@@ -9,12 +9,12 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from uvs.geometry import norm
 from uvs.records import Measurement, Move
 from uvs.servo.estimate import Secant
 from uvs.servo.fixation import Fixation
 from uvs.servo.loop import ServoLoop
 from uvs.servo.sweep import calibrate, error_scale, perturbation_size
+from uvs.vectors import norm
 
 
 def gain(c: ServoLoop) -> float:
