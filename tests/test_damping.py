@@ -44,8 +44,9 @@ def _damped(spec, damping: str):
 
 def test_noise_free_runs_are_unchanged_by_damping(experiments):
     spec, _ = load_spec(experiments / "fig3a.yaml")
+    assert spec.servo.damping == "measured"  # the default
     one = list(Run(spec, render=False).moves())
-    two = list(Run(_damped(spec, "measured"), render=False).moves())
+    two = list(Run(_damped(spec, "frame"), render=False).moves())
     assert len(one) == len(two)
     for a, b in zip(one, two, strict=True):
         assert np.array_equal(a.omega, b.omega) and np.array_equal(a.command, b.command)
@@ -56,8 +57,7 @@ def test_the_ambiguity_valley_at_two_pixels_is_left_with_measured_damping(experi
     # damped by it barely move and the run stalls 2.6 units away (docs/noise.md)
     spec, _ = load_spec(experiments / "fig3a.yaml")
     start = random_starts(spec, 4, rng=spec.seed)[3]
-    frame = trial(spec, "broyden", 3, start, noise=2.0, position_tol=0.02)
-    measured = trial(_damped(spec, "measured"), "broyden", 3, start, noise=2.0,
-                     position_tol=0.02)
+    frame = trial(_damped(spec, "frame"), "broyden", 3, start, noise=2.0, position_tol=0.02)
+    measured = trial(spec, "broyden", 3, start, noise=2.0, position_tol=0.02)
     assert frame.status == "stalled" and frame.position_error > 1.0
     assert measured.success and measured.moves < frame.moves

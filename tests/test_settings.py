@@ -42,7 +42,7 @@ ALTERED = {
     "servo.target_motion": "estimate", "servo.timing.mode": "continuous",
     "servo.timing.rate": 60.0, "servo.timing.latency": 1, "servo.timing.exposure": 0.005,
     "servo.latency_compensation": False, "servo.visibility.enabled": True,
-    "servo.visibility.margin": 20.0, "servo.weighting": "noise", "servo.damping": "measured",
+    "servo.visibility.margin": 20.0, "servo.weighting": "noise", "servo.damping": "frame",
     "servo.noise_samples": 5, "servo.settle_moves": 4, "servo.frames": 32, "servo.gain": 0.5,
     "servo.excitation": 0.5, "servo.min_perturbation": 0.1, "servo.divergence.cycles": 10,
     "servo.divergence.factor": 50.0, "servo.ibvs.focal_length": 500.0,

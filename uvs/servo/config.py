@@ -41,7 +41,7 @@ class NoiseSettings:
     """Measurement noise: weighting, damping, the floor at the start, settling, averaging."""
 
     weighting: str = "none"  # noise | none: each row of omega weighted by its measured noise
-    damping: str = "frame"  # frame | measured: the noise that damps a step (uvs.servo.noise)
+    damping: str = "measured"  # measured | frame: the noise that damps a step (uvs.servo.noise)
     samples: int = 3  # measurements at rest at the start to estimate the noise floor
     settle_moves: int = 8  # averaging moves once |omega| is at the noise floor
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement

@@ -264,10 +264,12 @@ class ServoSpec(Strict):
     # update (noise), or as measured (none); auto: noise with projective appearance (whose
     # px, py carry a gain, uvs.vision.projective), none with affine
     weighting: Literal["auto", "noise", "none"] = "auto"
-    # with measured noise, each step damped by one frame's noise (frame), or by the noise of
-    # the measurement it is computed from, a mean of frames counting as one, with settling's
-    # averaging steps shrinking each direction by its signal-to-noise ratio (measured)
-    damping: Literal["frame", "measured"] = "frame"
+    # with measured noise, each step damped by the noise of the measurement it is computed
+    # from, a mean of frames counting as one, with settling's averaging steps shrinking each
+    # direction by its signal-to-noise ratio (measured, the default: 2 px success 58 -> 94% on
+    # fig3a, 26 -> 92% projective, docs/reports/damping-fig3a.md), or by one frame's noise
+    # whatever was averaged (frame, the paper's and uvs's before)
+    damping: Literal["frame", "measured"] = "measured"
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
