@@ -186,8 +186,12 @@ def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
     # Wilson intervals that do not meet at 6 starts).
     from uvs.bench.intervals import wilson
 
+    # (with one frame's noise damping every step, the default until 3985676: with the measured
+    # damping this row succeeds 6 and 5 times of 6, near 100%, where a rate at 6 starts cannot
+    # show whether it hangs on the seed)
     spec, _ = load_spec(experiments / "fig3a.yaml")
-    spec = spec.model_copy(update={"servo": spec.servo.model_copy(update={"frames": 16})})
+    spec = spec.model_copy(update={"servo": spec.servo.model_copy(update={"frames": 16,
+                                                                          "damping": "frame"})})
     rates = {}
     for seed in (0, 7301):
         seeded = spec.model_copy(update={"seed": seed})
