@@ -44,7 +44,7 @@ def _damped(spec, damping: str):
 
 def test_noise_free_runs_are_unchanged_by_damping(experiments):
     spec, _ = load_spec(experiments / "fig3a.yaml")
-    assert spec.servo.damping == "measured"  # the default
+    assert spec.servo_config().noise.damping == "measured"  # the default look-then-move
     one = list(Run(spec, render=False).moves())
     two = list(Run(_damped(spec, "frame"), render=False).moves())
     assert len(one) == len(two)

@@ -266,10 +266,12 @@ class ServoSpec(Strict):
     weighting: Literal["auto", "noise", "none"] = "auto"
     # with measured noise, each step damped by the noise of the measurement it is computed
     # from, a mean of frames counting as one, with settling's averaging steps shrinking each
-    # direction by its signal-to-noise ratio (measured, the default: 2 px success 58 -> 94% on
-    # fig3a, 26 -> 92% projective, docs/reports/damping-fig3a.md), or by one frame's noise
-    # whatever was averaged (frame, the paper's and uvs's before)
-    damping: Literal["frame", "measured"] = "measured"
+    # direction by its signal-to-noise ratio (measured), or by one frame's noise whatever was
+    # averaged (frame, the paper's); auto, the default, is what measured best in each timing:
+    # measured look-then-move (2 px success 58 -> 94% on fig3a, 26 -> 92% projective,
+    # docs/reports/damping-fig3a.md), frame in continuous timing (1 px broyden 72% with it,
+    # 62% with measured, on the same 50 starts and noise)
+    damping: Literal["auto", "frame", "measured"] = "auto"
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
     settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
@@ -521,6 +523,14 @@ def resolved_weighting(servo: ServoSpec, appearance: str) -> str:
     return servo.weighting
 
 
+def damping_of(s: ServoSpec) -> str:
+    """``servo.damping`` resolved: ``auto`` is ``measured`` look-then-move and ``frame`` in
+    continuous timing (what measured best in each, docs/noise.md)."""
+    if s.damping != "auto":
+        return s.damping
+    return "frame" if s.timing.mode == "continuous" else "measured"
+
+
 def servo_config_of(s: ServoSpec, weighting: str, visibility: bool,
                 max_velocity: list[float] | None = None,
                 max_acceleration: list[float] | None = None) -> ServoConfig:
@@ -537,7 +547,7 @@ def servo_config_of(s: ServoSpec, weighting: str, visibility: bool,
             adaptive=s.step_limit.adaptive, grow=s.step_limit.grow, shrink=s.step_limit.shrink,
             change_high=s.step_limit.change_high, change_low=s.step_limit.change_low,
             limit_range=s.step_limit.range, min_perturbation=s.min_perturbation),
-        noise=NoiseSettings(weighting=weighting, damping=s.damping, samples=s.noise_samples,
+        noise=NoiseSettings(weighting=weighting, damping=damping_of(s), samples=s.noise_samples,
                             settle_moves=s.settle_moves, frames=s.frames),
         stopping=StopSettings(tolerance=s.tolerance, max_moves=s.max_moves,
                               divergence_cycles=s.divergence.cycles,

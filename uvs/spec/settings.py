@@ -54,9 +54,10 @@ SETTINGS: tuple[Setting, ...] = (
             "keeps no landmark in view"),
     Setting("servo.visibility.margin", _T, _F),
     Setting("servo.weighting", _T, _T),
-    Setting("servo.damping", _T, _T, "continuous: the per-frame law measures single frames "
-            "(measured damps by one frame's noise, as frame does, but after a mean at rest); "
-            "settling shrinks its steps as look-then-move's"),
+    Setting("servo.damping", _T, _T, "auto: measured look-then-move, frame in continuous "
+            "timing; continuous: the per-frame law measures single frames (measured damps by "
+            "one frame's noise, as frame does, but after a mean at rest); settling shrinks its "
+            "steps as look-then-move's"),
     Setting("servo.noise_samples", _T, _T),
     Setting("servo.settle_moves", _T, _T),
     Setting("servo.frames", _T, _T),
