@@ -61,3 +61,17 @@ def test_the_ambiguity_valley_at_two_pixels_is_left_with_measured_damping(experi
     measured = trial(spec, "broyden", 3, start, noise=2.0, position_tol=0.02)
     assert frame.status == "stalled" and frame.position_error > 1.0
     assert measured.success and measured.moves < frame.moves
+
+
+def test_auto_damping_is_the_same_from_a_spec_and_from_the_api():
+    # a spec resolves auto by its timing (uvs.spec.schema.damping_of); a ServoConfig built
+    # directly (the API) leaves it to the controller of that timing: both must agree
+    from uvs.servo.config import ServoConfig
+    from uvs.servo.continuous import ContinuousController
+    from uvs.servo.loop import ServoLoop
+    from uvs.spec.schema import ServoSpec, damping_of
+
+    assert ServoConfig().noise.damping == "auto"
+    for mode, kind in (("look_then_move", ServoLoop), ("continuous", ContinuousController)):
+        assert damping_of(ServoSpec(timing={"mode": mode})) == kind.AUTO_DAMPING
+    assert (ServoLoop.AUTO_DAMPING, ContinuousController.AUTO_DAMPING) == ("measured", "frame")

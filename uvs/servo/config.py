@@ -41,7 +41,9 @@ class NoiseSettings:
     """Measurement noise: weighting, damping, the floor at the start, settling, averaging."""
 
     weighting: str = "none"  # noise | none: each row of omega weighted by its measured noise
-    damping: str = "measured"  # measured | frame: the noise that damps a step (uvs.servo.noise)
+    # auto | measured | frame: the noise that damps a step (uvs.servo.noise); auto is measured
+    # look-then-move and frame in continuous timing (ServoCore.damping_mode), as a spec's is
+    damping: str = "auto"
     samples: int = 3  # measurements at rest at the start to estimate the noise floor
     settle_moves: int = 8  # averaging moves once |omega| is at the noise floor
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement
@@ -150,6 +152,6 @@ class ServoConfig:
 
 CHOICES = {"method": METHODS + (BASELINE,), "initial_motion": ("optical_axis", "none"),
            "fixation_mode": ("measured", "computed"), "noise.weighting": ("noise", "none"),
-           "noise.damping": ("frame", "measured"), "joint_limits": ("avoid", "off"),
+           "noise.damping": ("auto", "frame", "measured"), "joint_limits": ("avoid", "off"),
            "target_motion": ("estimate", "ignore"),
            "timing.mode": ("look_then_move", "continuous")}

@@ -108,6 +108,9 @@ class ContinuousController(ServoCore):
     displacement is a velocity profile from rest to rest, a mean at rest is of frames exposed at
     rest; it keeps only its per-frame law and its secant window."""
 
+    # servo.damping: auto in time: one frame's noise (measured did worse at 1 px, docs/noise.md)
+    AUTO_DAMPING = "frame"
+
     # its sweeps average as many frames as make each column's change stand NOISE_MARGIN times
     # out of the noise of the means (sweep_frames); doubling back besides cost broyden 25%
     # more frames at 0.5 px on 12 fig3a-continuous starts (median 1962 -> 2444), the same

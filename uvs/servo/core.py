@@ -50,6 +50,8 @@ class ServoCore(Progress):
     # a calibration move whose effect is under NOISE_MARGIN times the noise is made again,
     # twice as large and the other way (:func:`uvs.servo.sweep.calibrate`)
     redo_in_noise = True
+    # servo.damping: auto here: what measured best look-then-move (docs/noise.md)
+    AUTO_DAMPING = "measured"
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object],
@@ -122,10 +124,15 @@ class ServoCore(Progress):
         perturbation sizes: a precise measurement's here."""
         return self.precise_frames()
 
+    def damping_mode(self) -> str:
+        """``servo.damping`` in force: ``auto`` is this timing's :attr:`AUTO_DAMPING`."""
+        mode = self.config.noise.damping
+        return self.AUTO_DAMPING if mode == "auto" else mode
+
     def damping(self) -> float:
         """The noise that damps a step (``servo.damping``): one frame's (``frame``), or that of
         :attr:`last`, its frames averaged (``measured``)."""
-        return self.floor() if self.config.noise.damping == "measured" else self.noise_norm
+        return self.floor() if self.damping_mode() == "measured" else self.noise_norm
 
     def floor(self) -> float:
         """The measurement noise in |omega| of :attr:`last` (its frames averaged)."""

@@ -35,7 +35,7 @@ def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
     # a fresh estimate first: the one that brought the camera here was built from noisy
     # single-frame steps
     jac = (yield from calibrate(loop, 1.0, frames=loop.sweep_frames(1.0))).copy()
-    shrink = loop.config.noise.damping == "measured"
+    shrink = loop.damping_mode() == "measured"
     k = 0
     while k < loop.config.noise.settle_moves:
         near = bool(np.linalg.norm(loop.last.omega[loop.rows]) <= OFF_FLOOR * loop.floor())
