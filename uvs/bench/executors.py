@@ -49,8 +49,7 @@ def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> l
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
         raise UvsError("--scheduler needs Dask: pip install 'uvs[cluster]'") from None
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None) if scheduler == "local" else None
+    cluster = _local_cluster(LocalCluster) if scheduler == "local" else None
     try:
         client = Client(cluster if cluster is not None else scheduler,
                         timeout=CONNECT_TIMEOUT)
@@ -73,6 +72,23 @@ def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> l
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+# The LocalCluster's workers: no stack sampling every 10 ms for a dashboard it does not have
+# (it cost trials about 15% of their time here, 7.5 -> 6.5 ms each on fig3a), and forked from
+# this process, which has uvs imported already, where spawning took 1.7-2.2 s of a bench's
+# start (0.2 s forked). A real cluster is its owner's to configure (docs/benchmarks.md).
+LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                       "distributed.worker.multiprocessing-method": "fork"}
+
+
+def _local_cluster(local_cluster):
+    """A LocalCluster of this machine's two cores, one single-threaded worker process each."""
+    import dask
+
+    with dask.config.set(LOCAL_WORKER_CONFIG):
+        return local_cluster(n_workers=2, threads_per_worker=1, processes=True,
+                             dashboard_address=None)
 
 
 @dataclasses.dataclass(frozen=True)
