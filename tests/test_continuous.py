@@ -185,3 +185,39 @@ def test_servoing_in_time_settles_at_the_noise_floor(continuous):
     (trial,) = [run_job(j) for j in make_jobs(spec, ["broyden"], [0.5], 1)]
     assert trial.success and trial.status == "converged", (trial.status, trial.position_error)
     assert trial.frames > 500  # frames averaged at rest
+
+
+def test_every_method_in_time_holds_under_noise(continuous):
+    # 0.5 px: calibration's sweeps keep full-size pulses sized by the estimate and the estimate
+    # near the floor; the perturbed motion's perturbations stand out of the noise (before, both
+    # spent the 3,000 frames at |omega| far above the floor, or diverged). Two starts each.
+    spec, _ = continuous
+    for method in ("calibration", "perturbation"):
+        trials = [run_job(j) for j in make_jobs(spec, [method], [0.5], 2)]
+        assert all(t.success and t.status == "converged" for t in trials), \
+            [(method, t.status, t.position_error) for t in trials]
+        assert all(t.frames < spec.servo.max_moves for t in trials)
+
+
+def test_noisy_sweeps_in_time_size_each_pulse_by_the_estimate(continuous):
+    # with noise and an estimate a pulse's change stands NOISE_MARGIN times out of the noise of
+    # a column from two means of SWEEP_FRAMES frames, within the perturbation size and half a
+    # step limit; noise-free, or with no estimate, it is the size asked for
+    from uvs.servo.noise import NOISE_MARGIN
+    from uvs.servo.swept_motion import SWEEP_FRAMES
+
+    spec, _ = continuous
+    run = Run(with_method(spec, "calibration"), render=False)
+    ctl = run.controller
+    assert isinstance(ctl, SweptController)
+    ctl.jacobian = None
+    assert ctl.deliberate(3, -0.5, None) == -0.5
+    ctl.jacobian = np.ones((6, 6)) * 1e-3
+    assert ctl.deliberate(3, -0.5, ctl.jacobian[:, 3]) == -0.5  # noise-free
+    ctl.noise_norm = 0.01
+    column = ctl.jacobian[:, 3]
+    wanted = NOISE_MARGIN * 0.01 * np.sqrt(2 / SWEEP_FRAMES) / np.linalg.norm(column)
+    size = ctl.deliberate(3, -0.5, column)
+    assert size == pytest.approx(-min(wanted, 0.5 * ctl.step_limit[3]))
+    assert ctl.deliberate(3, 0.5, column * 1e6) == 0.5  # never below the size asked for
+    assert ctl.sweep_frames(1.0) == SWEEP_FRAMES

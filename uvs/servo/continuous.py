@@ -116,6 +116,10 @@ class ContinuousController(ServoCore):
     # more frames at 0.5 px on 12 fig3a-continuous starts (median 1962 -> 2444), the same
     # success
     redo_in_noise = False
+    # the error's correction, -gain pinv(L) omega, with noise: damped by it (Tikhonov), or
+    # with shrink_steps each singular direction shrunk by its signal-to-noise ratio (Wiener,
+    # :func:`uvs.servo.noise.solve`)
+    shrink_steps = False
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object], actuators: Actuators,
@@ -346,14 +350,14 @@ class ContinuousController(ServoCore):
         damping = self.damping()  # one frame's noise, but for a mean at rest with measured
         fix = self.fixation_axes
         if not fix or lay is None:
-            wanted = gain * noise.solve(jac, omega, scale, damping)
+            wanted = gain * noise.solve(jac, omega, scale, damping, self.shrink_steps)
             if drift is not None:
                 wanted = wanted + noise.solve(jac, drift, scale, damping)
             return wanted
         axes = np.array([j for j in range(self.actuators.count) if j not in fix], int)
         rows = lay.servoed_rows(True)
         servo = jac[np.ix_(rows, axes)]
-        v = gain * noise.solve(servo, omega[rows], scale[axes], damping)
+        v = gain * noise.solve(servo, omega[rows], scale[axes], damping, self.shrink_steps)
         if drift is not None:
             v = v + noise.solve(servo, drift[rows], scale[axes], damping)
         tx, ty = lay.fixation_rows

@@ -17,7 +17,9 @@ first, and the perturbation is what does not fit a quadratic: the same separatio
 look-then-move method's interpolation through on-trajectory points
 (:mod:`uvs.servo.methods.perturbation`), over every frame of the perturbation instead of three.
 No column comes from anything but a perturbation: there is no sweep and no secant update.
-Blind: the controller knows its own motion and each frame's exposure time.
+With measured noise the perturbations do not shrink as omega comes down: each is sized to stand
+out of the noise (:meth:`PerturbedController._noisy_size`). Blind: the controller knows its own
+motion and each frame's exposure time.
 """
 
 from __future__ import annotations
@@ -30,11 +32,16 @@ from uvs.records import Measurement, Move
 from uvs.servo import noise
 from uvs.servo.continuous import ContinuousController, Motion, pulse
 from uvs.servo.limits import error_scale
+from uvs.servo.noise import NOISE_MARGIN
 
 MARGIN = 3  # frames fitted before and after a perturbation
 FIT_RATIO = 0.1  # a fit whose residual is over this share of the perturbation's effect: refused
 NOISE_FIT = 1.5  # a fit's residual this many times one frame's noise in |omega| is the noise's
 HISTORY = 400  # frames kept (a perturbation and its margins take a few dozen)
+# with measured noise, a first perturbation (no column to size it) of this many perturbation
+# sizes: at the spec's size the first columns were noise and 12% of 50 fig3a-continuous starts
+# at 0.5 px diverged (76% success); 3x 94%, 6x 100%, 10x 98% (50% / 78 / 80 / 82% at 1 px)
+FIRST_SIZE = 6.0
 
 
 class PerturbedController(ContinuousController):
@@ -74,12 +81,29 @@ class PerturbedController(ContinuousController):
 
     def _start_perturbation(self) -> None:
         j = self.axis
-        size = self.perturbation[j] * error_scale(self.norm(), self.omega0,
-                                                  self.config.steps.min_perturbation)
+        if self.noise_norm > 0:
+            size = self._noisy_size(j)
+        else:
+            size = self.perturbation[j] * error_scale(self.norm(), self.omega0,
+                                                      self.config.steps.min_perturbation)
         # within half the limits: the trajectory has the other half
         out = pulse(size, self.motion.amax[j] / 2, self.motion.vmax[j] / 2, self.period)
         self._plan = out + [-v for v in out]
         self._span = (self.now, np.inf)
+
+    def _noisy_size(self, j: int) -> float:
+        """With measured noise a perturbation of axis ``j`` never shrinks with the error: with
+        its column estimated it is as long as makes its effect stand NOISE_MARGIN times out of
+        one frame's noise (never shorter than the perturbation size), without one
+        :data:`FIRST_SIZE` perturbation sizes; at most half a step limit, the other half the
+        trajectory's."""
+        size, most = float(self.perturbation[j]), 0.5 * float(self.step_limit[j])
+        if not self.estimated[j] or self.jacobian is None:
+            return min(FIRST_SIZE * size, most)
+        gain = float(np.linalg.norm(self.jacobian[:, j]))
+        if gain > 0:
+            size = max(size, min(NOISE_MARGIN * self.noise_norm / gain, most))
+        return size
 
     def _command(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:
         est = np.flatnonzero(self.estimated)
