@@ -197,14 +197,19 @@ def test_every_method_in_time_holds_under_noise(continuous):
         assert all(t.success and t.status == "converged" for t in trials), \
             [(method, t.status, t.position_error) for t in trials]
         assert all(t.frames < spec.servo.max_moves for t in trials)
+    # broyden at 1 px from a start where its first estimate, damped and never updated (the
+    # secant window was shorter than the noise allows), left it at |omega| 0.14 for 2,491
+    # frames: the noisy rules re-sweep, hold the window open and shrink the correction
+    trial = run_job(make_jobs(spec, ["broyden"], [1.0], 9)[8])
+    assert trial.success and trial.status == "converged", (trial.status, trial.position_error)
 
 
 def test_noisy_sweeps_in_time_size_each_pulse_by_the_estimate(continuous):
     # with noise and an estimate a pulse's change stands NOISE_MARGIN times out of the noise of
     # a column from two means of SWEEP_FRAMES frames, within the perturbation size and half a
     # step limit; noise-free, or with no estimate, it is the size asked for
+    from uvs.servo.continuous import SWEEP_FRAMES
     from uvs.servo.noise import NOISE_MARGIN
-    from uvs.servo.swept_motion import SWEEP_FRAMES
 
     spec, _ = continuous
     run = Run(with_method(spec, "calibration"), render=False)

@@ -16,7 +16,11 @@ the motion it made between any two exposures. From that:
 - with ``latency_compensation: on`` the present omega is predicted from the late frame and the
   motion made since its exposure, through the estimate;
 - the velocity is ``-gain pinv(L) omega`` (plus ``-pinv(L) b`` following the target), limited
-  by the step limits per frame period and the robot's velocity and acceleration limits.
+  by the step limits per frame period and the robot's velocity and acceleration limits;
+- with measured noise (and no target motion estimated) the noisy rules of
+  :meth:`ContinuousController._noisy`: sized full-size sweeps made again a step's worth apart
+  until the floor, the secant window held open until its motion stands out of the noise, and
+  the correction shrunk per direction by its signal-to-noise ratio.
 """
 
 from __future__ import annotations
@@ -47,6 +51,12 @@ FIXATION_GAIN = 4.0  # per second: the fixation error's decay, with servo.fixati
 # elsewhere, and over a longer baseline it says more.
 SECANT_UNIT = 0.25
 WINDOW = 0.5
+# With measured noise (and, for broyden, no target motion estimated): the rules of the noisy
+# sweeps (ContinuousController._noisy). A sweep made with an estimate in hand averages this
+# many frames in each mean, and each of its pulses is sized by its column (deliberate).
+SWEEP_FRAMES = 16  # (on 12 calibration starts at 0.5 / 1 px: 8 frames 83 / 67%, 16 100 / 83%,
+# 32 92 / 58%, before the shrunk correction)
+SHARE = 0.5  # a fresh sweep once |omega| is down to this share of the last sweep's
 
 
 class Motion:
@@ -116,10 +126,8 @@ class ContinuousController(ServoCore):
     # more frames at 0.5 px on 12 fig3a-continuous starts (median 1962 -> 2444), the same
     # success
     redo_in_noise = False
-    # the error's correction, -gain pinv(L) omega, with noise: damped by it (Tikhonov), or
-    # with shrink_steps each singular direction shrunk by its signal-to-noise ratio (Wiener,
-    # :func:`uvs.servo.noise.solve`)
-    shrink_steps = False
+    _kept = False  # the estimate in hand is from a sized sweep: kept near the floor
+    _swept: tuple[float, float] = (np.inf, 0.0)  # |omega| and the time after the last sweep
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object], actuators: Actuators,
@@ -323,7 +331,11 @@ class ContinuousController(ServoCore):
     # -- broyden's estimate (a subclass may estimate otherwise) -------------------------------
     def _begin(self) -> Iterator[Move]:
         """The estimate from scratch: the calibration pulses, and the secant's first anchor."""
-        yield from self._pulses()
+        if self._noisy():
+            yield from self._noisy_sweep()
+            self.secant.rejected = 0
+        else:
+            yield from self._pulses()
         self._anchor = (self.last.omega, self.exposed())
 
     def _command(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:
@@ -338,8 +350,63 @@ class ContinuousController(ServoCore):
     def _stale(self, jac: np.ndarray) -> bool:
         """Whether to calibrate again: repeated rejected updates, or an ill-conditioned
         estimate."""
+        if self._noisy() and self._swept_stale():
+            return True
         return self.secant.rejected >= 3 or \
             bool(np.linalg.cond(jac * self.perturbation) > self.config.condition_max)
+
+    # -- with measured noise ------------------------------------------------------------------
+    def _noisy(self) -> bool:
+        """Whether the noisy rules apply: measured noise, and no target motion estimated (a
+        tracking broyden keeps its noise-free sweeps, damped steps and secant window).
+
+        Under them, as the calibration method in time (:mod:`uvs.servo.swept_motion`): a sweep's
+        pulses never shrink with the error and, once there is an estimate, are each sized so
+        that their change stands NOISE_MARGIN times out of the noise of a column from means of
+        :data:`SWEEP_FRAMES` frames (:meth:`deliberate`); a fresh sweep once the motion since
+        the last reaches a step limit, or |omega| halves, except within NOISE_MARGIN times the
+        noise on an estimate from a sized sweep (:meth:`_swept_stale`); the error's correction
+        shrunk per direction by its signal-to-noise ratio rather than damped by the noise
+        (:func:`uvs.servo.noise.solve`); and broyden's secant window held open until the
+        motion's predicted effect stands NOISE_MARGIN times out of one frame's noise
+        (:meth:`_secant`; a shorter one is refused by the update's own noise guard, so that
+        in time under noise broyden made almost no updates)."""
+        return self.noise_norm > 0 and self.drift is None
+
+    def _noisy_sweep(self) -> Iterator[Move]:
+        """A sweep under the noisy rules: full-size pulses, sized where there is an estimate."""
+        yield from self._halt(note="coming to rest for a sweep")
+        sized = self._sized()
+        yield from self._pulses(1.0)
+        self._kept = sized  # an estimate precise enough to keep near the floor
+        self._swept = (self.norm(), self.now)
+
+    def _swept_stale(self) -> bool:
+        """A step's worth done on the last sweep's estimate: |omega| down to SHARE of what it
+        was after it, or a step limit's motion since; never near the floor on a sized one."""
+        swept, since = self._swept
+        if self._kept and self.norm() <= noise.NOISE_MARGIN * self.noise_norm:
+            return False
+        moved = np.abs(self.motion.between(since, self.now))
+        return self.norm() < SHARE * swept or bool(np.any(moved >= self.step_limit))
+
+    def _sized(self) -> bool:
+        """Whether a sweep's pulses are sized by the estimate (the noisy rules, an estimate
+        with every column)."""
+        return self._noisy() and self.jacobian is not None and \
+            bool(np.all(np.any(self.jacobian != 0, axis=0)))
+
+    def deliberate(self, axis: int, delta: float, column: np.ndarray | None) -> float:
+        """A sized sweep's pulse of ``axis``: its change NOISE_MARGIN times the noise of a
+        column from two means of SWEEP_FRAMES frames, within the perturbation size and half
+        the step limit; otherwise ``delta``."""
+        if not self._sized() or column is None:
+            return delta
+        gain = float(np.linalg.norm(column))
+        frames = min(SWEEP_FRAMES, self.config.noise.frames)
+        wanted = noise.NOISE_MARGIN * self.noise_norm * float(np.sqrt(2.0 / frames)) / gain
+        size = max(abs(delta), min(wanted, 0.5 * float(self.step_limit[axis])))
+        return float(np.copysign(size, delta))
 
     def _velocity(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:
         """``-gain pinv(L) omega``, and ``-pinv(L) b`` following the target; with fixation
@@ -350,14 +417,14 @@ class ContinuousController(ServoCore):
         damping = self.damping()  # one frame's noise, but for a mean at rest with measured
         fix = self.fixation_axes
         if not fix or lay is None:
-            wanted = gain * noise.solve(jac, omega, scale, damping, self.shrink_steps)
+            wanted = gain * noise.solve(jac, omega, scale, damping, self._noisy())
             if drift is not None:
                 wanted = wanted + noise.solve(jac, drift, scale, damping)
             return wanted
         axes = np.array([j for j in range(self.actuators.count) if j not in fix], int)
         rows = lay.servoed_rows(True)
         servo = jac[np.ix_(rows, axes)]
-        v = gain * noise.solve(servo, omega[rows], scale[axes], damping, self.shrink_steps)
+        v = gain * noise.solve(servo, omega[rows], scale[axes], damping, self._noisy())
         if drift is not None:
             v = v + noise.solve(servo, drift[rows], scale[axes], damping)
         tx, ty = lay.fixation_rows
@@ -387,14 +454,20 @@ class ContinuousController(ServoCore):
         if float(np.linalg.norm(unit)) < SECANT_UNIT and \
                 (self.drift is None or elapsed < WINDOW):
             return None
+        if self._noisy() and float(np.linalg.norm((jac @ step)[self.rows])) < \
+                noise.NOISE_MARGIN * self.noise_norm:
+            return None  # the window stays open until the motion stands out of the noise
         self._anchor = (self.last.omega, now)
         return self.secant.update(jac, self.last.omega - before, step, self.rows,
                                   self.noise_norm, elapsed)
 
     def sweep_frames(self, scale: float) -> int:
-        """Frames to average at rest around a sweep's pulses: with an estimate to say how
-        large each pulse's effect will be, as many as bring the noise of a column's change
-        (two means) to 1 / NOISE_MARGIN of the smallest; else a precise measurement's."""
+        """Frames to average at rest around a sweep's pulses: :data:`SWEEP_FRAMES` for a sized
+        sweep; else, with an estimate to say how large each pulse's effect will be, as many as
+        bring the noise of a column's change (two means) to 1 / NOISE_MARGIN of the smallest;
+        else a precise measurement's."""
+        if self._sized():
+            return min(SWEEP_FRAMES, self.config.noise.frames)
         frames = self.precise_frames()
         jac = self.jacobian
         if jac is None:

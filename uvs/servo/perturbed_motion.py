@@ -52,6 +52,12 @@ class PerturbedController(ContinuousController):
     # first perturbation on
     _history: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] | None = None
 
+    def _noisy(self) -> bool:
+        # its own noise rules (_noisy_size); the sweeps' and broyden's (ContinuousController.
+        # _noisy) are not for it: shrinking its steps sent runs down directions whose columns
+        # were not yet well fitted (17-42% success on 12 fig3a starts)
+        return False
+
     def _begin(self) -> Iterator[Move]:
         m = self.actuators.count
         self.jacobian = np.zeros((self.last.omega.size, m))

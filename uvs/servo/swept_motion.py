@@ -22,6 +22,9 @@ than damped by the noise (:func:`uvs.servo.noise.solve`): damped, a direction th
 barely moves was corrected twenty times slower than the others, and a start far off in it
 servoed on at |omega| several times the noise until the frame budget ran out.
 
+These rules live in :class:`~uvs.servo.continuous.ContinuousController` (``_noisy``), which
+broyden in time follows as well where it does not estimate a target's motion.
+
 Measured on fig3a-continuous, 50 starts, success at 0.5 / 1 px: 4% / 4% before (the sweeps
 averaging 64 frames per mean and shrinking with the error spent the 3,000 frames); 96% / 98%
 with all of the above, in a median 2,078 / 2,144 frames.
@@ -34,58 +37,30 @@ from collections.abc import Iterator
 import numpy as np
 
 from uvs.records import Move
-from uvs.servo.continuous import ContinuousController
-from uvs.servo.noise import NOISE_MARGIN
-from uvs.vectors import norm
+from uvs.servo.continuous import SHARE, SWEEP_FRAMES, ContinuousController
 
-SHARE = 0.5  # |omega| down to this share of the sweep's: a step made
-SWEEP_FRAMES = 16  # with noise and an estimate: frames in each mean of a sweep (on 12 starts
-# at 0.5 / 1 px: 8 frames 83 / 67%, 16 100 / 83%, 32 92 / 58%, before the shrunk correction)
+__all__ = ["SHARE", "SWEEP_FRAMES", "SweptController"]
 
 
 class SweptController(ContinuousController):
     """Runs the calibration method in time, a :class:`~uvs.records.Move` per frame."""
 
-    _kept = False  # the estimate in hand is from a sized sweep: kept near the floor
-    shrink_steps = True
+    def _noisy(self) -> bool:
+        # the noisy rules (ContinuousController._noisy) with a moving target too: nothing here
+        # estimates the target's motion
+        return self.noise_norm > 0
 
     def _begin(self) -> Iterator[Move]:
+        if self._noisy():
+            yield from self._noisy_sweep()
+            return
         # a sweep measures one axis at a time: the trajectory's motion comes to rest first
         yield from self._halt(note="coming to rest for a sweep")
-        sized = self._sized()
-        yield from self._pulses(1.0 if self.noise_norm > 0 else None)
-        self._kept = sized  # an estimate precise enough to keep near the floor
+        yield from self._pulses()
         self._swept = (self.norm(), self.now)
 
     def _learn(self) -> int | None:
         return None
 
     def _stale(self, jac: np.ndarray) -> bool:
-        swept, since = self._swept
-        if self._kept and self.norm() <= NOISE_MARGIN * self.noise_norm:
-            return False
-        moved = np.abs(self.motion.between(since, self.now))
-        return self.norm() < SHARE * swept or bool(np.any(moved >= self.step_limit))
-
-    def _sized(self) -> bool:
-        """Whether a sweep's pulses are sized by the estimate (measured noise, an estimate)."""
-        return self.noise_norm > 0 and self.jacobian is not None and \
-            bool(np.all(np.any(self.jacobian != 0, axis=0)))
-
-    def sweep_frames(self, scale: float) -> int:
-        """:data:`SWEEP_FRAMES` for a sized sweep; else as broyden's sweeps."""
-        if self._sized():
-            return min(SWEEP_FRAMES, self.config.noise.frames)
-        return super().sweep_frames(scale)
-
-    def deliberate(self, axis: int, delta: float, column: np.ndarray | None) -> float:
-        """A sized sweep's pulse of ``axis``: its change NOISE_MARGIN times the noise of a
-        column from two means of SWEEP_FRAMES frames, within the perturbation size and half
-        the step limit."""
-        if not self._sized() or column is None:
-            return delta
-        gain = norm(column)
-        frames = min(SWEEP_FRAMES, self.config.noise.frames)
-        wanted = NOISE_MARGIN * self.noise_norm * float(np.sqrt(2.0 / frames)) / gain
-        size = max(abs(delta), min(wanted, 0.5 * float(self.step_limit[axis])))
-        return float(np.copysign(size, delta))
+        return self._swept_stale()
