@@ -332,7 +332,7 @@ class ContinuousController(ServoCore):
     def _begin(self) -> Iterator[Move]:
         """The estimate from scratch: the calibration pulses, and the secant's first anchor."""
         if self._noisy():
-            yield from self._noisy_sweep()
+            yield from self._sweep()
             self.secant.rejected = 0
         else:
             yield from self._pulses()
@@ -373,11 +373,12 @@ class ContinuousController(ServoCore):
         in time under noise broyden made almost no updates)."""
         return self.noise_norm > 0 and self.drift is None
 
-    def _noisy_sweep(self) -> Iterator[Move]:
-        """A sweep under the noisy rules: full-size pulses, sized where there is an estimate."""
+    def _sweep(self) -> Iterator[Move]:
+        """From rest, a sweep whose estimate :meth:`_swept_stale` judges: under the noisy rules
+        full-size pulses, sized where there is an estimate; else shrinking with the error."""
         yield from self._halt(note="coming to rest for a sweep")
         sized = self._sized()
-        yield from self._pulses(1.0)
+        yield from self._pulses(1.0 if self._noisy() else None)
         self._kept = sized  # an estimate precise enough to keep near the floor
         self._swept = (self.norm(), self.now)
 
@@ -402,9 +403,9 @@ class ContinuousController(ServoCore):
         the step limit; otherwise ``delta``."""
         if not self._sized() or column is None:
             return delta
-        gain = float(np.linalg.norm(column))
         frames = min(SWEEP_FRAMES, self.config.noise.frames)
-        wanted = noise.NOISE_MARGIN * self.noise_norm * float(np.sqrt(2.0 / frames)) / gain
+        wanted = noise.standing_move(self.noise_norm, float(np.linalg.norm(column)),
+                                     float(np.sqrt(2.0 / frames)))
         size = max(abs(delta), min(wanted, 0.5 * float(self.step_limit[axis])))
         return float(np.copysign(size, delta))
 
@@ -454,8 +455,7 @@ class ContinuousController(ServoCore):
         if float(np.linalg.norm(unit)) < SECANT_UNIT and \
                 (self.drift is None or elapsed < WINDOW):
             return None
-        if self._noisy() and float(np.linalg.norm((jac @ step)[self.rows])) < \
-                noise.NOISE_MARGIN * self.noise_norm:
+        if self._noisy() and not self.secant.stands_out(jac, step, self.rows, self.noise_norm):
             return None  # the window stays open until the motion stands out of the noise
         self._anchor = (self.last.omega, now)
         return self.secant.update(jac, self.last.omega - before, step, self.rows,

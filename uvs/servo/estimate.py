@@ -56,6 +56,13 @@ class Secant:
         self.scale, self.drift = scale, drift
         self.rejected = 0  # rejections in a row
 
+    @staticmethod
+    def stands_out(jac: np.ndarray, step: np.ndarray, rows: np.ndarray,
+                   noise_norm: float) -> bool:
+        """Whether the effect ``jac`` predicts of ``step`` on ``rows`` stands NOISE_MARGIN
+        times out of one measurement's noise (else an update from it would be the noise's)."""
+        return not norm((jac @ step)[rows]) < NOISE_MARGIN * noise_norm
+
     def update(self, jac: np.ndarray, change: np.ndarray, step: np.ndarray, rows: np.ndarray,
                noise_norm: float, elapsed: float = 1.0) -> int | None:
         """Correct ``jac`` (in place) after ``step`` changed omega by ``change`` in ``elapsed``
@@ -65,7 +72,7 @@ class Secant:
             unit = step / self.scale
             if float(unit @ unit) < 1e-6:
                 return None
-            if norm((jac @ step)[rows]) < NOISE_MARGIN * noise_norm:
+            if not self.stands_out(jac, step, rows, noise_norm):
                 return None  # the motion's effect would be lost in the measurement noise
             residual = change - jac @ step
             size = norm(change[rows])

@@ -136,6 +136,13 @@ def solve(jac: np.ndarray, omega: np.ndarray, scale: np.ndarray,
     return -scale * (vt.T @ (gain * along))
 
 
+def standing_move(noise_norm: float, gain: float, spread: float = 1.0) -> float:
+    """The length of a deliberate move along a column of norm ``gain`` whose effect stands
+    NOISE_MARGIN times out of the noise of what measures it: ``noise_norm`` in |omega| times
+    ``spread`` (one frame's: 1; a change between two means of F frames: sqrt(2 / F))."""
+    return NOISE_MARGIN * noise_norm * spread / gain
+
+
 def precise_frames(noise_norm: float, tolerance: float, most: int) -> int:
     """Frames to average for a precise measurement at rest: none to average noise-free; with
     measured noise as many as bring the noise of the mean to half the tolerance, at most

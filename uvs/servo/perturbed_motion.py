@@ -32,7 +32,6 @@ from uvs.records import Measurement, Move
 from uvs.servo import noise
 from uvs.servo.continuous import ContinuousController, Motion, pulse
 from uvs.servo.limits import error_scale
-from uvs.servo.noise import NOISE_MARGIN
 
 MARGIN = 3  # frames fitted before and after a perturbation
 FIT_RATIO = 0.1  # a fit whose residual is over this share of the perturbation's effect: refused
@@ -108,7 +107,7 @@ class PerturbedController(ContinuousController):
             return min(FIRST_SIZE * size, most)
         gain = float(np.linalg.norm(self.jacobian[:, j]))
         if gain > 0:
-            size = max(size, min(NOISE_MARGIN * self.noise_norm / gain, most))
+            size = max(size, min(noise.standing_move(self.noise_norm, gain), most))
         return size
 
     def _command(self, jac: np.ndarray, omega: np.ndarray, gain: float) -> np.ndarray:

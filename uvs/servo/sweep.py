@@ -11,7 +11,7 @@ from uvs.records import Measurement, Move
 from uvs.servo import limits
 from uvs.servo.core import ServoCore
 from uvs.servo.estimate import difference_column
-from uvs.servo.noise import NOISE_MARGIN
+from uvs.servo.noise import NOISE_MARGIN, standing_move
 from uvs.vectors import norm
 
 
@@ -40,7 +40,7 @@ def perturbation_size(loop: ServoCore, axis: int, column: np.ndarray | None = No
     if column is not None and loop.noise_norm > 0:
         gain = norm(column[loop.rows])
         if gain > 0:
-            floor = max(floor, NOISE_MARGIN * loop.noise_norm / gain)
+            floor = max(floor, standing_move(loop.noise_norm, gain))
     return min(max(size, floor), spec_size)
 
 

@@ -9,21 +9,15 @@ the sweep reaches a step limit on some axis, or ``|omega|`` has come down to hal
 after the sweep. Then it sweeps again. Nothing updates the estimate between sweeps.
 
 With measured noise it sweeps as look-then-move's calibration does
-(:mod:`uvs.servo.methods.calibration`): the pulses never shrink with the error (a column's
-precision grows with its move), and once ``|omega|`` is within ``NOISE_MARGIN`` times the noise
-an estimate from a sized sweep (below) is kept: a sweep whose pulses must stand out of the
-noise would carry the camera away again, and its frames at rest would spend the budget. With
-an estimate to say how much each axis changes omega, each pulse is as long as makes its change
-stand NOISE_MARGIN times out of the noise of a column from means of :data:`SWEEP_FRAMES` frames
-(never shorter than the perturbation size, nor longer than half a step limit): a longer pulse
-costs a few frames of motion where the same precision from the means costs several times more
-at rest. The error's correction is shrunk by each direction's signal-to-noise ratio rather
-than damped by the noise (:func:`uvs.servo.noise.solve`): damped, a direction that a pulse
-barely moves was corrected twenty times slower than the others, and a start far off in it
-servoed on at |omega| several times the noise until the frame budget ran out.
-
-These rules live in :class:`~uvs.servo.continuous.ContinuousController` (``_noisy``), which
-broyden in time follows as well where it does not estimate a target's motion.
+(:mod:`uvs.servo.methods.calibration`), by the noisy rules of
+:meth:`~uvs.servo.continuous.ContinuousController._noisy` (which broyden in time follows too,
+where it does not estimate a target's motion): full-size pulses sized by the estimate, so that
+each column stands out of the noise at a few frames of motion where the same precision from
+means would cost many more at rest; the estimate of a sized sweep kept within NOISE_MARGIN times
+the noise (a sweep there would carry the camera away again); and the correction shrunk per
+direction by its signal-to-noise ratio (damped by the noise, a direction that a pulse barely
+moves was corrected twenty times slower than the others, and a start far off in it servoed on
+at |omega| several times the noise until the frame budget ran out).
 
 Measured on fig3a-continuous, 50 starts, success at 0.5 / 1 px: 4% / 4% before (the sweeps
 averaging 64 frames per mean and shrinking with the error spent the 3,000 frames); 96% / 98%
@@ -37,9 +31,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from uvs.records import Move
-from uvs.servo.continuous import SHARE, SWEEP_FRAMES, ContinuousController
-
-__all__ = ["SHARE", "SWEEP_FRAMES", "SweptController"]
+from uvs.servo.continuous import ContinuousController
 
 
 class SweptController(ContinuousController):
@@ -51,13 +43,8 @@ class SweptController(ContinuousController):
         return self.noise_norm > 0
 
     def _begin(self) -> Iterator[Move]:
-        if self._noisy():
-            yield from self._noisy_sweep()
-            return
         # a sweep measures one axis at a time: the trajectory's motion comes to rest first
-        yield from self._halt(note="coming to rest for a sweep")
-        yield from self._pulses()
-        self._swept = (self.norm(), self.now)
+        yield from self._sweep()
 
     def _learn(self) -> int | None:
         return None
