@@ -1,5 +1,5 @@
-"""A logged move through uvs's MCAP writer (the pure-Python ``mcap`` library, chunks
-compressed on a background thread) against the same run log written by the Foxglove SDK's
+"""A logged move through uvs's MCAP writer (uvs.log.mcap_file: Python, each chunk compressed in
+one zstd call on a background thread) against the same run log written by the Foxglove SDK's
 Rust writer (``foxglove.open_mcap``, zstd as messages arrive), interleaved; prints medians.
 
     python benchmarks/log_writers.py [--spec experiments/fig3a.yaml] [--repeats 9]
@@ -65,6 +65,8 @@ class SdkWriter:
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
                     sequence: int = 0) -> None:
+        if isinstance(data, tuple):  # an image's parts
+            data = b"".join(data)
         self.channels[channel_id].log(data, log_time=log_time)
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
@@ -106,7 +108,7 @@ def sdk_open(path: Path, meta: dict[str, str], chunk_size: int = 0):
     return _NoStream(), writer, image
 
 
-WRITERS = {"uvs (mcap, Python)": PYTHON_OPEN, "Foxglove SDK (Rust)": sdk_open}
+WRITERS = {"uvs (its own MCAP writer, Python)": PYTHON_OPEN, "Foxglove SDK (Rust)": sdk_open}
 
 
 def counts(path: Path) -> Counter:

@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from uvs.cli.commands import main
 from uvs.geometry import quaternion
 from uvs.log import RunLog, read_log, repair
+from uvs.log.mcap_file import McapFile
 from uvs.log.schemas import FLUSH_EVERY
 from uvs.records import Move
 from uvs.runs.run import Run
@@ -94,13 +95,13 @@ def test_quaternion_matches_scipy():
 KILL_SCRIPT = """
 import os, signal, sys, time
 from pathlib import Path
-from uvs.log import RunLog
+from uvs.log.mcap_file import McapFile
 from uvs.runs.session import logged_run
 from uvs.spec.schema import load_spec
 spec, text = load_spec(sys.argv[1])
 if sys.argv[4] == "slow":  # every chunk still in flight when the next moves are made
-    write_chunk = RunLog._write_chunk
-    RunLog._write_chunk = lambda self: (time.sleep(0.25), write_chunk(self))
+    write_chunk = McapFile._write_chunk
+    McapFile._write_chunk = lambda self, chunk: (time.sleep(0.25), write_chunk(self, chunk))
 def hook(move):
     if move.move == int(sys.argv[3]):
         os.kill(os.getpid(), signal.SIGKILL)
@@ -265,19 +266,21 @@ def _run_log(path: Path) -> RunLog:
 
 def test_messages_written_during_a_background_flush_keep_their_order(tmp_path, monkeypatch):
     log = _run_log(tmp_path / "slow.mcap")
-    real_flush = log._writer.flush
+    real_write = McapFile._write_chunk
+    in_flight = []
 
-    def slow_flush():  # a slow disk: the next moves arrive while the chunk is in flight
+    def slow_write(self, chunk):  # a slow disk: the next moves arrive while it is in flight
         time.sleep(0.05)
-        real_flush()
+        real_write(self, chunk)
 
-    monkeypatch.setattr(log._writer, "flush", slow_flush)
-    moves, waited = _moves(35), []
+    monkeypatch.setattr(McapFile, "_write_chunk", slow_write)
+    moves = _moves(35)
     for move in moves:
         log.write(move)
-        waited.append(len(log._pending))
+        flying = log._writer._in_flight
+        in_flight.append(flying is not None and not flying.done())
     log.close({"status": "converged", "reason": "test"}, len(moves))
-    assert max(waited) > 0  # the pending path was taken
+    assert sum(in_flight) >= 10  # moves were written while a chunk was being written
     data = read_log(tmp_path / "slow.mcap")
     assert not data.truncated and [m.move for m in data.moves] == list(range(1, 36))
     for back, written in zip(data.moves, moves, strict=True):
@@ -292,16 +295,26 @@ def test_messages_written_during_a_background_flush_keep_their_order(tmp_path, m
 
 def test_a_failed_background_flush_is_raised(tmp_path, monkeypatch):
     log = _run_log(tmp_path / "full.mcap")
+    real_write = McapFile._write_chunk
+    failures = []
 
-    def full_disk():
-        raise OSError(28, "No space left on device")
+    def full_disk(self, chunk):  # the first chunk fails half-written, then the disk has room
+        if not failures:
+            failures.append(chunk)
+            self._stream.write(b"half a chunk")
+            raise OSError(28, "No space left on device")
+        real_write(self, chunk)
 
-    monkeypatch.setattr(log._writer, "flush", full_disk)
-    with pytest.raises(OSError, match="No space left"):  # at the next write, not lost
-        for move in _moves(30):
+    monkeypatch.setattr(McapFile, "_write_chunk", full_disk)
+    moves = _moves(30)
+    with pytest.raises(OSError, match="No space left"):  # at the next flush, not lost
+        for move in moves:
             log.write(move)
-    log.close()  # the file is still finished and closed
-    assert log.closed and len(read_log(tmp_path / "full.mcap").moves) >= 10
+    assert move.move == 20  # raised by the flush after the failed one
+    log.close()  # the failed chunk written again, the file finished and closed
+    data = read_log(tmp_path / "full.mcap")
+    assert log.closed and not data.truncated and [m.move for m in data.moves] == \
+        list(range(1, 21))
 
 
 def test_lost_landmark_logs_null_and_reads_back_nan(tmp_path):

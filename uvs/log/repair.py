@@ -5,8 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mcap.writer import CompressionType, Writer
-
+from uvs.log.mcap_file import McapFile
 from uvs.log.scan import Scan, scan
 
 
@@ -15,7 +14,7 @@ def repair(src: str | Path, dst: str | Path) -> int:
     of ``src`` to ``dst`` in one streaming pass; returns the message count."""
     found = Scan()
     with open(dst, "wb") as fh:
-        writer = Writer(fh, compression=CompressionType.ZSTD)
+        writer = McapFile(fh)
         writer.start(profile="", library="uvs repair")
         schemas: dict[int, int] = {}
         channels: dict[int, int] = {}

@@ -132,17 +132,20 @@ def _varint(n: int) -> bytes:
             return bytes(out)
 
 
-def raw_image(image: np.ndarray, ns: int) -> bytes:
-    """A serialised foxglove.RawImage (mono8). Every field but the pixels is serialised by the
-    protobuf library; the pixels are appended as field 6 (length-delimited), which protobuf
-    parses as the same message: one copy of the 300 kB instead of three (measured 52 -> 20 us
-    of a move's logging)."""
+def raw_image_parts(image: np.ndarray, ns: int) -> tuple[bytes, bytes, memoryview]:
+    """A serialised foxglove.RawImage (mono8) in three parts, the last the pixels themselves
+    (not copied). Every field but the pixels is serialised by the protobuf library; the pixels
+    follow as field 6 (length-delimited), which protobuf parses as the same message."""
     msg = RawImage(frame_id="camera", width=image.shape[1], height=image.shape[0],
                    encoding="mono8", step=image.shape[1])
     msg.timestamp.FromNanoseconds(ns)
     pixels = np.ascontiguousarray(image, np.uint8)
-    return b"".join((msg.SerializeToString(), b"\x32", _varint(pixels.nbytes),
-                     pixels.data.cast("B")))
+    return msg.SerializeToString(), b"\x32" + _varint(pixels.nbytes), pixels.data.cast("B")
+
+
+def raw_image(image: np.ndarray, ns: int) -> bytes:
+    """A serialised foxglove.RawImage (mono8): one copy of the pixels."""
+    return b"".join(raw_image_parts(image, ns))
 
 
 MEASURED = {"r": 0.1, "g": 0.9, "b": 0.2, "a": 1.0}  # what the servo sees now: green

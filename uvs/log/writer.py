@@ -1,19 +1,19 @@
-"""Writing run and field logs: the zstd-chunked MCAP writer with its background flush."""
+"""Writing run and field logs: what each topic of a move carries, through the chunked MCAP
+file of :mod:`uvs.log.mcap_file` (its chunks compressed and written on a background thread)."""
 
 from __future__ import annotations
 
 import json
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
-from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
+from uvs.log.mcap_file import McapFile
 from uvs.log.schemas import (
     ARR,
     FLUSH_EVERY,
@@ -31,6 +31,7 @@ from uvs.log.schemas import (
     obj,
     pose_payload,
     raw_image,
+    raw_image_parts,
     scene_update,
     stamp,
 )
@@ -38,24 +39,20 @@ from uvs.records import Move
 
 
 def _open(path: Path, meta: dict[str, str],
-          chunk_size: int = 1024 * 1024) -> tuple[Any, Writer, int]:
-    """The file, a started zstd Writer and the id of the foxglove.RawImage schema.
-
-    Chunk CRCs off: crc32 of a 300 kB image cost 115 us, the largest single cost of logging a
-    move (benchmarks/move_cost.py); MCAP reads a zero CRC as "not computed".
+          chunk_size: int = 1024 * 1024) -> tuple[Any, McapFile, int]:
+    """The file, a started MCAP writer and the id of the foxglove.RawImage schema.
     ``chunk_size`` is a ceiling: a run log cuts its chunks by explicit flushes.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
     stream = open(path, "wb")  # noqa: SIM115 - closed by the log's close()
-    writer = Writer(stream, compression=CompressionType.ZSTD, chunk_size=chunk_size,
-                    enable_crcs=False)
+    writer = McapFile(stream, chunk_size=chunk_size)
     writer.start(profile="", library=f"uvs {meta.get('uvs_version', '')}")
     image_schema = writer.register_schema(
         "foxglove.RawImage", "protobuf", build_file_descriptor_set(RawImage).SerializeToString())
     return stream, writer, image_schema
 
 
-def _add_meta_and_spec(writer: Writer, name: str, meta: dict[str, str], spec_text: str) -> None:
+def _add_meta_and_spec(writer: McapFile, name: str, meta: dict[str, str], spec_text: str) -> None:
     writer.add_metadata(name, meta)
     writer.add_attachment(0, 0, "spec.yaml", "application/yaml", spec_text.encode("utf-8"))
 
@@ -100,12 +97,6 @@ class RunLog:
         _add_meta_and_spec(self._writer, "uvs.run", run_meta, spec_text)
         self._since_flush = 0
         self._time_ns: int | None = None  # the last move's, where moves carry their time
-        # A chunk is compressed and written by one background thread: zstd releases the GIL, so
-        # it overlaps the next move's rendering and control. Until it is done the writer is
-        # not touched; messages wait in ``_pending`` (in order) and are added afterwards.
-        self._flusher = ThreadPoolExecutor(1, thread_name_prefix="uvs-log-flush")
-        self._flushing: Future | None = None
-        self._pending: list[tuple[int, int, bytes, int]] = []
         self._target_key: bytes = b""
         self._target_points: list[np.ndarray] = []
         self._target_outlines: list[np.ndarray] = []
@@ -117,44 +108,23 @@ class RunLog:
         if self.live is not None:
             self.live.advertise(topic, encoding, name, schema_encoding, data)
 
-    def _add(self, topic: str, seq: int, ns: int, data: bytes) -> None:
+    def _add(self, topic: str, seq: int, ns: int, data: bytes | tuple) -> None:
+        """``data``: the payload, or a tuple of the buffers that make it up."""
         if self.live is not None:
-            self.live.log(topic, data, ns)
-        if self._flushing is not None:
-            if not self._flushing.done():
-                self._pending.append((self._channels[topic], ns, data, seq))
-                return
-            self._end_flush()
+            self.live.log(topic, b"".join(data) if isinstance(data, tuple) else data, ns)
         self._writer.add_message(self._channels[topic], ns, data, ns, sequence=seq)
 
     def _json(self, topic: str, seq: int, ns: int, payload: dict[str, Any]) -> None:
         self._add(topic, seq, ns, encode_json(payload))
 
     def _image(self, topic: str, seq: int, ns: int, image: np.ndarray) -> None:
-        self._add(topic, seq, ns, raw_image(image, ns))
-
-    def _end_flush(self) -> None:
-        """Wait for the chunk in flight (re-raising its error), then add what waited."""
-        if self._flushing is None:
-            return
-        flushing, self._flushing = self._flushing, None
-        try:
-            flushing.result()
-        finally:  # what waited is kept even when the chunk could not be written
-            for channel, ns, data, seq in self._pending:
-                self._writer.add_message(channel, ns, data, ns, sequence=seq)
-            self._pending.clear()
+        self._add(topic, seq, ns, raw_image_parts(image, ns))
 
     def _flush(self) -> None:
-        self._end_flush()  # at most one chunk in flight
-        self._flushing = self._flusher.submit(self._write_chunk)
-        self._since_flush = 0
-
-    def _write_chunk(self) -> None:
-        """On the flush thread: the chunk out of the writer and out of the file's buffer, so a
-        SIGKILL after this returns loses none of it (a small chunk could wait in the buffer)."""
+        """The moves so far to the file as one chunk, compressed and written on the writer's
+        thread while the next moves run (zstd releases the GIL)."""
         self._writer.flush()
-        self._stream.flush()
+        self._since_flush = 0
 
     def write_scene(self, landmarks: list[np.ndarray], target_image: np.ndarray | None,
                     target_points: list[np.ndarray] | None = None,
@@ -172,7 +142,6 @@ class RunLog:
 
     def attach(self, name: str, media_type: str, data: bytes) -> None:
         """A file beside the spec (a rig run's label image, ``target_labels.png``)."""
-        self._end_flush()
         self._writer.add_attachment(0, 0, name, media_type, data)
 
     def _target_links(self, target_joints: np.ndarray | None) -> list:
@@ -266,10 +235,6 @@ class RunLog:
                 self.log("info" if result.get("status") == "converged" else "warning",
                          f"{result.get('status')}: {result.get('reason')}", moves,
                          self._time_ns)
-            try:
-                self._end_flush()
-            finally:
-                self._flusher.shutdown()
             if result is not None:
                 self._writer.add_metadata("uvs.result", result)
             self._writer.finish()
