@@ -6,9 +6,9 @@ between the chunks, and a summary (schemas, channels, statistics, chunk, attachm
 metadata indexes, summary offsets) before the footer. A message costs one ``struct.pack`` and
 two list appends on the caller's thread: its payload is kept by reference, not copied, until
 the chunk is compressed, piece by piece, on the writer's one thread (zstd releases the GIL).
-The pure-Python ``mcap`` writer spends about 20 us a message building record objects and
-copying payloads into a buffer (benchmarks/log_writers.py), more than the rest of a point move's
-logging; the files it writes and these are read by the same readers (tests/test_log.py: the
+The ``mcap`` package's writer, which uvs used before, builds a record object per message and
+copies every payload into a buffer, more than the rest of a point move's logging cost; the
+files it writes and these are read by the same readers (tests/test_log.py: the
 ``mcap`` reader, the stream scan of a damaged file, the TypeScript ``@mcap/core`` reader).
 
 Chunk CRCs are not computed (a zero CRC reads as "not computed"): crc32 of a 300 kB image
