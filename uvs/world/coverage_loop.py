@@ -17,10 +17,11 @@ from numba import njit
 
 
 @njit(cache=True)
-def _pieces(q: np.ndarray, bw: int, bh: int) -> np.ndarray:  # pragma: no cover - compiled
-    """(bh, bw + 2) accumulator of the pieces' signed heights, as ``np.bincount`` sums them:
-    first the pieces left of the box (whole rows), then each inside piece's share of its cell,
-    then its share of the next cell, each in the order of the pieces (by edge, then along it)."""
+def _coverage(q: np.ndarray, bw: int, bh: int) -> np.ndarray:  # pragma: no cover - compiled
+    """The pieces' signed heights accumulated per cell as ``np.bincount`` sums them (first the
+    pieces left of the box, whole rows, then each inside piece's share of its cell, then its
+    share of the next cell, each in the order of the pieces: by edge, then along it), then
+    summed along each row."""
     n = q.shape[0]
     xa = np.empty(n)
     ya = np.empty(n)
@@ -75,7 +76,15 @@ def _pieces(q: np.ndarray, bw: int, bh: int) -> np.ndarray:  # pragma: no cover 
     for p in range(k):
         if cols[p] >= 0:
             acc[rows[p] * (bw + 2) + cols[p] + 2] += ds[p] * fs[p]
-    return acc.reshape(bh, bw + 2)
+    # the running sum along each row (np.cumsum's order), its size, within [0, 1]
+    out = np.empty((bh, bw))
+    for r in range(bh):
+        run = 0.0
+        for c in range(bw + 1):
+            run += acc[r * (bw + 2) + c]
+            if c >= 1:
+                out[r, c - 1] = min(max(abs(run), 0.0), 1.0)
+    return out
 
 
 @njit(cache=True)
@@ -97,5 +106,4 @@ def _grow(a: np.ndarray, cap: int) -> np.ndarray:  # pragma: no cover - compiled
 def coverage_loop(q: np.ndarray, bw: int, bh: int) -> np.ndarray:
     """(bh, bw) coverage in [0, 1] of the polygon ``q`` (box coordinates, pixel (r, c)
     covering [c, c + 1) x [r, r + 1))."""
-    acc = _pieces(np.ascontiguousarray(q, float), bw, bh)
-    return np.clip(np.abs(np.cumsum(acc, axis=1))[:, 1:bw + 1], 0.0, 1.0)
+    return _coverage(np.ascontiguousarray(q, float), bw, bh)
