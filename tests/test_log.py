@@ -317,6 +317,29 @@ def test_a_failed_background_flush_is_raised(tmp_path, monkeypatch):
         list(range(1, 21))
 
 
+def test_a_write_failing_at_close_is_raised_and_the_file_still_finished(tmp_path, monkeypatch):
+    log = _run_log(tmp_path / "late.mcap")
+    real_write = McapFile._write_chunk
+    failures = []
+
+    def full_disk(self, chunk):  # the chunk of moves 1-10 fails once, in flight at close
+        if not failures:
+            failures.append(chunk)
+            raise OSError(28, "No space left on device")
+        real_write(self, chunk)
+
+    monkeypatch.setattr(McapFile, "_write_chunk", full_disk)
+    moves = _moves(15)
+    for move in moves:
+        log.write(move)
+    with pytest.raises(OSError, match="No space left"):
+        log.close({"status": "converged", "reason": "test"}, len(moves))
+    data = read_log(tmp_path / "late.mcap")
+    assert failures and log.closed and not data.truncated
+    assert [m.move for m in data.moves] == list(range(1, 16))
+    assert data.result["status"] == "converged"
+
+
 def test_lost_landmark_logs_null_and_reads_back_nan(tmp_path):
     log = _run_log(tmp_path / "lost.mcap")
     move = _moves(1)[0]

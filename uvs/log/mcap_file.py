@@ -146,12 +146,7 @@ class McapFile:
         """``data`` is the payload, or a tuple of contiguous buffers (bytes, memoryviews of
         byte arrays) that together are the payload: each is copied into the chunk once."""
         chunk = self._chunk
-        at = chunk.size
-        index = chunk.index.get(channel_id)
-        if index is None:
-            index = chunk.index[channel_id] = array("Q")
-        index.append(log_time)
-        index.append(at)
+        start = at = chunk.size
         parts = data if type(data) is tuple else (data,)
         length = 0
         for part in parts:
@@ -166,6 +161,11 @@ class McapFile:
         for part in parts:
             view[at:at + len(part)] = part
             at += len(part)
+        index = chunk.index.get(channel_id)  # indexed once it is whole
+        if index is None:
+            index = chunk.index[channel_id] = array("Q")
+        index.append(log_time)
+        index.append(start)
         chunk.size = end
         if end > self.chunk_size:
             self.flush()

@@ -231,13 +231,14 @@ class RunLog:
             return
         self.closed = True
         try:
-            if result is not None:
-                self.log("info" if result.get("status") == "converged" else "warning",
-                         f"{result.get('status')}: {result.get('reason')}", moves,
-                         self._time_ns)
-            if result is not None:
-                self._writer.add_metadata("uvs.result", result)
-            self._writer.finish()
+            try:
+                if result is not None:
+                    self.log("info" if result.get("status") == "converged" else "warning",
+                             f"{result.get('status')}: {result.get('reason')}", moves,
+                             self._time_ns)
+                    self._writer.add_metadata("uvs.result", result)
+            finally:  # also after an error of an earlier chunk's write: it is written again
+                self._writer.finish()
         finally:
             self._stream.close()
 
@@ -273,8 +274,10 @@ class FieldLog:
                                      sequence=self._seq)
 
     def close(self) -> None:
-        self._writer.finish()
-        self._stream.close()
+        try:
+            self._writer.finish()
+        finally:
+            self._stream.close()
 
 
 def utc_stamp() -> str:
