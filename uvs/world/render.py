@@ -126,10 +126,7 @@ def coverage(uv: np.ndarray, height: int, width: int) -> tuple[np.ndarray, int, 
     Signed-area accumulation (as font rasterisers do): every edge is cut where it crosses a
     pixel row or column, each piece adds its signed height to the cell it lies in and the next,
     split by where it sits across the cell, and a running sum along each row gives the area.
-    The loop is compiled (:mod:`uvs.world.coverage_loop`, numba, imported on first use).
     """
-    from uvs.world.coverage_loop import coverage_loop
-
     p = np.asarray(uv, float) + 0.5  # pixel (r, c) now covers [c, c + 1) x [r, r + 1)
     c0 = max(int(np.floor(p[:, 0].min())), 0)
     c1 = min(int(np.floor(p[:, 0].max())) + 1, width)
@@ -137,7 +134,47 @@ def coverage(uv: np.ndarray, height: int, width: int) -> tuple[np.ndarray, int, 
     r1 = min(int(np.floor(p[:, 1].max())) + 1, height)
     if c1 <= c0 or r1 <= r0:
         return np.zeros((0, 0)), r0, c0
-    return coverage_loop(p - [c0, r0], c1 - c0, r1 - r0), r0, c0
+    q = p - [c0, r0]
+    bw, bh = c1 - c0, r1 - r0
+    xa, ya = q[:, 0], q[:, 1]
+    xb, yb = np.roll(xa, -1), np.roll(ya, -1)
+    sloped = ya != yb  # horizontal edges add no area
+    xa, ya, xb, yb = xa[sloped], ya[sloped], xb[sloped], yb[sloped]
+    dx, dy = xb - xa, yb - ya
+    edges = np.arange(len(xa))
+
+    def crossings(a0: np.ndarray, a1: np.ndarray, da: np.ndarray) -> tuple[np.ndarray, ...]:
+        first = np.floor(np.minimum(a0, a1)) + 1
+        count = np.maximum(np.ceil(np.maximum(a0, a1)) - first, 0).astype(int)
+        count[da == 0] = 0
+        owner = np.repeat(edges, count)
+        offset = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        return owner, (np.repeat(first, count) + offset - a0[owner]) / da[owner]
+
+    ex, tx = crossings(xa, xb, dx)
+    ey, ty = crossings(ya, yb, dy)
+    owner = np.concatenate([edges, edges, ex, ey])
+    t = np.concatenate([np.zeros(len(edges)), np.ones(len(edges)), tx, ty])
+    order = np.lexsort((t, owner))
+    owner, t = owner[order], t[order]
+    same = owner[:-1] == owner[1:]
+    e, t0, t1 = owner[:-1][same], t[:-1][same], t[1:][same]
+    xm = xa[e] + dx[e] * (t0 + t1) / 2
+    ym = ya[e] + dy[e] * (t0 + t1) / 2
+    r, c = np.floor(ym).astype(int), np.floor(xm).astype(int)
+    d, f = dy[e] * (t1 - t0), xm - np.floor(xm)
+    keep = (r >= 0) & (r < bh) & (c < bw)  # pieces right of the box do not reach into it
+    r, c, d, f = r[keep], c[keep], d[keep], f[keep]
+    left = c < 0  # pieces left of the box cover all of its row
+    inside = ~left
+    # each piece's share added to its cells of the (bh, bw + 2) accumulator, in one pass (the
+    # sums in the order of the pieces, as repeated np.add.at would make them)
+    row = (r * (bw + 2))
+    cells = np.concatenate([row[left], row[inside] + c[inside] + 1, row[inside] + c[inside] + 2])
+    shares = np.concatenate([d[left], d[inside] * (1.0 - f[inside]), d[inside] * f[inside]])
+    acc = np.bincount(cells, shares, minlength=bh * (bw + 2)).reshape(bh, bw + 2)
+    cov = np.abs(np.cumsum(acc, axis=1))[:, 1:bw + 1]
+    return np.clip(cov, 0.0, 1.0), r0, c0
 
 
 def _fill_coverage(image: np.ndarray, uv: np.ndarray) -> None:
