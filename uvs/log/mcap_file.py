@@ -3,13 +3,14 @@
 The records are the MCAP specification's (https://mcap.dev/spec): a header, schemas, channels
 and messages in zstd chunks each followed by its message indexes, attachments and metadata
 between the chunks, and a summary (schemas, channels, statistics, chunk, attachment and
-metadata indexes, summary offsets) before the footer. A message costs one ``struct.pack`` and
-two list appends on the caller's thread: its payload is kept by reference, not copied, until
-the chunk is compressed, piece by piece, on the writer's one thread (zstd releases the GIL).
-The ``mcap`` package's writer, which uvs used before, builds a record object per message and
-copies every payload into a buffer, more than the rest of a point move's logging cost; the
-files it writes and these are read by the same readers (tests/test_log.py: the
-``mcap`` reader, the stream scan of a damaged file, the TypeScript ``@mcap/core`` reader).
+metadata indexes, summary offsets) before the footer. On the caller's thread a message costs
+one ``struct.pack_into`` of its record header and one copy of its payload (given whole or in
+parts: an image's pixels are copied straight from the array) into the chunk's buffer; the
+chunk is compressed in one zstd call on the writer's one thread, which releases the GIL for
+all of it. The ``mcap`` package's writer, which uvs used before, builds a record object per
+message and copies every payload into a ``BytesIO``; the files it writes and these are read by
+the same readers (tests/test_mcap_file.py, tests/test_log.py: the ``mcap`` readers, the stream
+scan of a damaged file, the TypeScript ``@mcap/core`` reader).
 
 Chunk CRCs are not computed (a zero CRC reads as "not computed"): crc32 of a 300 kB image
 cost 115 us, the largest single cost of logging a move. At most one chunk is in flight: the
