@@ -126,3 +126,27 @@ def test_a_file_without_messages_is_whole(tmp_path):
         assert list(reader.iter_messages()) == []
         summary = reader.get_summary()
         assert summary.statistics.message_count == 0 and list(summary.channels) == [0]
+
+
+def test_files_written_on_several_threads_keep_their_own_chunks(tmp_path):
+    """The chunk buffers reused from file to file are never shared by two files at once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(k):
+        path = tmp_path / f"t{k}.mcap"
+        payloads = [bytes([k, i % 256]) * 20_000 for i in range(40)]
+        with open(path, "wb") as fh:
+            w = McapFile(fh, chunk_size=100_000)
+            w.start()
+            channel = w.register_channel("/t", "octets", 0)
+            for i, data in enumerate(payloads):
+                w.add_message(channel, i, data, i, sequence=i)
+                if i % 5 == 4:
+                    w.flush()
+            w.finish()
+        with open(path, "rb") as fh:
+            got = [m.data for _s, _c, m in SeekingReader(fh).iter_messages()]
+        return got == payloads
+
+    with ThreadPoolExecutor(4) as pool:
+        assert all(pool.map(one, range(12)))

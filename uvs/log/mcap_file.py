@@ -22,6 +22,7 @@ error is raised to the caller of that flush.
 from __future__ import annotations
 
 import struct
+import threading
 from array import array
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import BinaryIO
@@ -40,6 +41,7 @@ ZSTD_LEVEL = 3  # zstd's default, the ``mcap`` writer's
 # faulted in the first time they are written (about 40 us a 300 kB image), once per buffer.
 # At most KEPT_BUFFERS are kept (two a file: the chunk being filled and the one in flight).
 _FREE: list[np.ndarray] = []
+_FREE_LOCK = threading.Lock()  # files written on several threads at once take turns at it
 KEPT_BUFFERS = 2
 
 
@@ -210,8 +212,9 @@ class McapFile:
         finally:
             self._thread.shutdown()
             self._chunk.view.release()
-            _FREE[:] = (_FREE + self._buffers + [self._chunk.buf])[-KEPT_BUFFERS:]
-            self._buffers.clear()
+            with _FREE_LOCK:
+                _FREE[:] = (_FREE + self._buffers + [self._chunk.buf])[-KEPT_BUFFERS:]
+                self._buffers.clear()
 
     def _take_chunk(self) -> _Chunk | None:
         """The chunk so far, sealed, with a new one in its place; None if it has no messages
@@ -228,11 +231,12 @@ class McapFile:
         return chunk
 
     def _new_chunk(self) -> _Chunk:
-        for pool in (self._buffers, _FREE):
-            while pool:
-                buf = pool.pop()
-                if len(buf) >= self._capacity:
-                    return _Chunk(buf)
+        with _FREE_LOCK:
+            for pool in (self._buffers, _FREE):
+                while pool:
+                    buf = pool.pop()
+                    if len(buf) >= self._capacity:
+                        return _Chunk(buf)
         return _Chunk(np.empty(self._capacity, np.uint8))
 
     # -- the writer thread's side ---------------------------------------------------------
@@ -310,7 +314,8 @@ class McapFile:
             + b"".join(offsets) + struct.pack("<Q", len(index_data)) + _text("zstd")
             + struct.pack("<QQ", len(compressed), chunk.size)))
         chunk.view.release()
-        self._buffers.append(chunk.buf)
+        with _FREE_LOCK:
+            self._buffers.append(chunk.buf)
 
     def _write_summary(self) -> None:
         self._write(record(DATA_END, struct.pack("<I", 0)))
