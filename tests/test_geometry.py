@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from uvs.geometry import motion, rotvec_matrix
+from uvs.geometry import euler_to_matrix, motion, rotvec_matrix
 from uvs.vectors import mean_rows, norm
 from uvs.vision.affine import fixation_point
 
@@ -17,6 +17,19 @@ def test_rotvec_matrix_is_scipys_bit_for_bit(size):
         v = v / np.linalg.norm(v) * size * rng.uniform(0.5, 1.5)
         np.testing.assert_array_equal(rotvec_matrix(v.tolist()),
                                       Rotation.from_rotvec(v).as_matrix())
+
+
+def test_euler_to_matrix_is_scipys_bit_for_bit():
+    """Every bit, signed zeros too (``tobytes``), over random, whole-degree and special angles;
+    a run imports no scipy for it."""
+    rng = np.random.default_rng(7)
+    special = [0.0, -0.0, 30.0, 45.0, 90.0, -90.0, 180.0, -180.0, 270.0, 360.0, 1e-9]
+    angles = [rng.uniform(-400, 400, 3) for _ in range(4000)] \
+        + [np.round(rng.uniform(-180, 180, 3)) for _ in range(2000)] \
+        + [np.array(rng.choice(special, 3)) for _ in range(1000)]
+    for a in angles:
+        want = Rotation.from_euler("xyz", a, degrees=True).as_matrix()
+        assert euler_to_matrix(a).tobytes() == want.tobytes(), a
 
 
 def test_motion_rotates_by_degrees():

@@ -100,3 +100,19 @@ def test_the_layer_check_sees_an_upward_import(tmp_path):
     bad.write_text("from uvs.world.sim import Scene\n")
     deps = imports_of(bad, {"uvs.world.sim"})
     assert deps == {"uvs.world.sim"} and layer_of("uvs.world.sim") > layer_of("uvs.geometry")
+
+
+def test_a_point_run_imports_no_scipy(tmp_path):
+    """scipy's import is 0.3 s of a process: a logged run of point features needs none of it
+    (rotations are plain floats with scipy's bits, tests/test_geometry.py)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom pathlib import Path\nfrom uvs.runs.session import logged_run\n"
+            "from uvs.spec.schema import load_spec\n"
+            f"spec, text = load_spec({str(ROOT.parent / 'experiments/fig3a.yaml')!r})\n"
+            f"logged_run(spec, text, Path({str(tmp_path / 'run.mcap')!r}))\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]", out.stdout

@@ -1,4 +1,6 @@
-"""Poses as plain (4, 4) float64 arrays named by frames (``cam2world``); rotations via scipy."""
+"""Poses as plain (4, 4) float64 arrays named by frames (``cam2world``); rotations in plain
+floats by scipy's own operations (the same bits, ``tests/test_geometry.py``), so that a run
+need not import scipy (0.3 s of a process)."""
 
 from __future__ import annotations
 
@@ -6,7 +8,6 @@ import functools
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from uvs.vectors import norm
 
@@ -26,9 +27,34 @@ def euler_to_matrix(degrees_xyz) -> np.ndarray:
 
 @functools.lru_cache(maxsize=1024)
 def _euler(degrees_xyz: tuple[float, ...]) -> np.ndarray:
-    """scipy's rotation of these angles, once per angles (a spec's poses and landmark planes
-    are asked for at every run of a bench: 30 us a call)."""
-    return Rotation.from_euler("xyz", np.asarray(degrees_xyz, float), degrees=True).as_matrix()
+    """The rotation of these angles, once per angles (a spec's poses and landmark planes are
+    asked for at every run of a bench), by the operations of scipy's ``Rotation.from_euler(
+    "xyz", angles, degrees=True).as_matrix()``: each angle's half-angle quaternion composed
+    onto the last from the left, not normalised again."""
+    ax, ay, az = np.deg2rad(np.asarray(degrees_xyz, float)).tolist()
+    q = (math.sin(ax / 2), 0.0, 0.0, math.cos(ax / 2))
+    q = _compose((0.0, math.sin(ay / 2), 0.0, math.cos(ay / 2)), q)
+    q = _compose((0.0, 0.0, math.sin(az / 2), math.cos(az / 2)), q)
+    return _quaternion_matrix(*q)
+
+
+def _compose(p: tuple[float, ...], q: tuple[float, ...]) -> tuple[float, float, float, float]:
+    """The quaternion product ``p q`` (x, y, z, w), its terms grouped as scipy groups them."""
+    px, py, pz, pw = p
+    qx, qy, qz, qw = q
+    return (pw * qx + qw * px + (py * qz - pz * qy),
+            pw * qy + qw * py + (pz * qx - px * qz),
+            pw * qz + qw * pz + (px * qy - py * qx),
+            pw * qw - (px * qx + py * qy + pz * qz))
+
+
+def _quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """(3, 3) rotation of the quaternion (x, y, z, w), as scipy's ``as_matrix`` computes it."""
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    return np.array([[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
+                     [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
+                     [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]])
 
 
 def look_at(position, target, up=(0.0, -1.0, 0.0)) -> np.ndarray:
@@ -86,12 +112,7 @@ def rotvec_matrix(rotvec: list[float]) -> np.ndarray:
         scale = 0.5 - angle2 / 48 + angle2 * angle2 / 3840
     else:
         scale = math.sin(angle / 2) / angle
-    x, y, z, w = scale * a, scale * b, scale * c, math.cos(angle / 2)
-    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
-    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
-    return np.array([[x2 - y2 - z2 + w2, 2 * (xy - zw), 2 * (xz + yw)],
-                     [2 * (xy + zw), -x2 + y2 - z2 + w2, 2 * (yz - xw)],
-                     [2 * (xz - yw), 2 * (yz + xw), -x2 - y2 + z2 + w2]])
+    return _quaternion_matrix(scale * a, scale * b, scale * c, math.cos(angle / 2))
 
 
 def rotation_angle_deg(a2world: np.ndarray, b2world: np.ndarray) -> float:

@@ -17,9 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from uvs.geometry import apply, invert, transform
+from uvs.geometry import apply, invert, rotvec_matrix, transform
 
 
 def interaction_matrix(xy: np.ndarray, depth: np.ndarray) -> np.ndarray:
@@ -64,7 +63,7 @@ def exponential_map(velocity: np.ndarray, dt: float) -> np.ndarray:
     exponential, as ViSP's vpExponentialMap::direct)."""
     v, w = np.asarray(velocity[:3], float) * dt, np.asarray(velocity[3:], float) * dt
     theta = float(np.linalg.norm(w))
-    rot = Rotation.from_rotvec(w).as_matrix()
+    rot = rotvec_matrix(w.tolist())  # scipy's from_rotvec(w).as_matrix(), bit for bit
     if theta < 1e-12:
         return transform(rot, v)
     k = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])

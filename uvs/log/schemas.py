@@ -7,7 +7,6 @@ from typing import Any
 import numpy as np
 import orjson
 from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
-from scipy.spatial.transform import Rotation
 
 from uvs.geometry import quaternion
 
@@ -112,6 +111,8 @@ def pose_payload(cam2world: np.ndarray) -> dict[str, Any]:
 
 
 def pose_matrix(pose: dict[str, Any]) -> np.ndarray:
+    from scipy.spatial.transform import Rotation  # for reading logs only
+
     p, o = pose["position"], pose["orientation"]
     out = np.eye(4)
     out[:3, :3] = Rotation.from_quat([o["x"], o["y"], o["z"], o["w"]]).as_matrix()

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from uvs.records import Actuators
 from uvs.robots.chain import Chain
@@ -54,6 +53,8 @@ class EndPose:
     ITERATIONS = 40
 
     def solve(self, arm: Arm, command: np.ndarray) -> tuple[np.ndarray, str]:
+        from scipy.spatial.transform import Rotation  # Cartesian control only
+
         chain, lo, hi = arm.chain, arm.limits[:, 0], arm.limits[:, 1]
         here = chain.forward(arm.joints)
         want_p = here[:3, 3] + command[:3]
@@ -76,6 +77,8 @@ class EndPose:
         return q, note
 
     def command_for(self, arm: Arm, joints: np.ndarray) -> np.ndarray:
+        from scipy.spatial.transform import Rotation
+
         here, there = arm.chain.forward(arm.joints), arm.chain.forward(joints)
         turn = Rotation.from_matrix(there[:3, :3] @ here[:3, :3].T).as_rotvec()
         return np.concatenate([there[:3, 3] - here[:3, 3], np.degrees(turn)])

@@ -12,7 +12,6 @@ from functools import cached_property
 
 import cv2
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from uvs.errors import TargetViewError
 from uvs.layout import PERSPECTIVE_GAIN
@@ -173,9 +172,7 @@ def _match_signatures(a: list[Region], b: list[Region]) -> np.ndarray:
     """Assignment of regions b to regions a by affine-invariant signatures."""
     sa = np.log(np.array([r.signature for r in a]) + 1e-3)
     sb = np.log(np.array([r.signature for r in b]) + 1e-3)
-    cost = np.abs(sa[:, None, :] - sb[None, :, :]).sum(axis=2)
-    rows, cols = linear_sum_assignment(cost)
-    return cols[np.argsort(rows)]
+    return _assign(np.abs(sa[:, None, :] - sb[None, :, :]).sum(axis=2))
 
 
 def _match_tracks(previous: list[Region], current: list[Region]) -> np.ndarray:
@@ -186,6 +183,17 @@ def _match_tracks(previous: list[Region], current: list[Region]) -> np.ndarray:
         for j, c in enumerate(current):
             d = np.linalg.norm(c.moments.centroid - p.moments.centroid) / size
             cost[i, j] = d + abs(np.log(c.moments.area / p.moments.area))
+    return _assign(cost)
+
+
+def _assign(cost: np.ndarray) -> np.ndarray:
+    """Each row's column in the least-cost assignment (scipy's ``linear_sum_assignment``):
+    one landmark's is its one region, without the solver or scipy's import (0.3 s of a
+    process)."""
+    if cost.shape == (1, 1) and np.isfinite(cost[0, 0]):
+        return np.zeros(1, np.intp)
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(cost)
     return cols[np.argsort(rows)]
 
