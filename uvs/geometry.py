@@ -1,6 +1,6 @@
 """Poses as plain (4, 4) float64 arrays named by frames (``cam2world``); rotations in plain
 floats by scipy's own operations (the same bits, ``tests/test_geometry.py``), so that a run
-need not import scipy (0.3 s of a process)."""
+need not import scipy (0.5-0.6 s of a process, measured by `uvs run`)."""
 
 from __future__ import annotations
 

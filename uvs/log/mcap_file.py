@@ -37,12 +37,30 @@ STATISTICS, METADATA, METADATA_INDEX, SUMMARY_OFFSET, DATA_END = 0x0B, 0x0C, 0x0
 MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish time
 MESSAGE_FIELDS = 2 + 4 + 8 + 8
 ZSTD_LEVEL = 3  # zstd's default, the ``mcap`` writer's
-# Chunk buffers of finished files, for the next file of the process: a buffer's pages are
-# faulted in the first time they are written (about 40 us a 300 kB image), once per buffer.
-# At most KEPT_BUFFERS are kept (two a file: the chunk being filled and the one in flight).
+# Chunk buffers once their chunk is written, for the next chunk of this file or of the next
+# file of the process: a buffer's pages are faulted in the first time they are written (about
+# 40 us a 300 kB image), once per buffer. At most KEPT_BUFFERS wait here (a file uses two: the
+# chunk being filled and the one in flight).
 _FREE: list[np.ndarray] = []
 _FREE_LOCK = threading.Lock()  # files written on several threads at once take turns at it
 KEPT_BUFFERS = 2
+
+
+def _take_buffer(capacity: int) -> np.ndarray:
+    """A free buffer of at least ``capacity`` bytes (smaller ones are dropped), else a new one
+    (``np.empty``: its pages untouched until written)."""
+    with _FREE_LOCK:
+        while _FREE:
+            buf = _FREE.pop()
+            if len(buf) >= capacity:
+                return buf
+    return np.empty(capacity, np.uint8)
+
+
+def _give_back(buf: np.ndarray) -> None:
+    with _FREE_LOCK:
+        _FREE.append(buf)
+        del _FREE[:-KEPT_BUFFERS]
 
 
 def _text(s: str) -> bytes:
@@ -105,7 +123,6 @@ class McapFile:
         self._stream, self.chunk_size = stream, chunk_size
         self._schemas: list[bytes] = []
         self._channels: list[bytes] = []
-        self._buffers: list[np.ndarray] = []  # of chunks written, for the next chunks
         self._capacity = chunk_size + (1 << 20)
         self._chunk = self._new_chunk()
         self._counts: dict[int, int] = {}
@@ -212,9 +229,7 @@ class McapFile:
         finally:
             self._thread.shutdown()
             self._chunk.view.release()
-            with _FREE_LOCK:
-                _FREE[:] = (_FREE + self._buffers + [self._chunk.buf])[-KEPT_BUFFERS:]
-                self._buffers.clear()
+            _give_back(self._chunk.buf)
 
     def _take_chunk(self) -> _Chunk | None:
         """The chunk so far, sealed, with a new one in its place; None if it has no messages
@@ -231,13 +246,7 @@ class McapFile:
         return chunk
 
     def _new_chunk(self) -> _Chunk:
-        with _FREE_LOCK:
-            for pool in (self._buffers, _FREE):
-                while pool:
-                    buf = pool.pop()
-                    if len(buf) >= self._capacity:
-                        return _Chunk(buf)
-        return _Chunk(np.empty(self._capacity, np.uint8))
+        return _Chunk(_take_buffer(self._capacity))
 
     # -- the writer thread's side ---------------------------------------------------------
 
@@ -314,8 +323,7 @@ class McapFile:
             + b"".join(offsets) + struct.pack("<Q", len(index_data)) + _text("zstd")
             + struct.pack("<QQ", len(compressed), chunk.size)))
         chunk.view.release()
-        with _FREE_LOCK:
-            self._buffers.append(chunk.buf)
+        _give_back(chunk.buf)
 
     def _write_summary(self) -> None:
         self._write(record(DATA_END, struct.pack("<I", 0)))

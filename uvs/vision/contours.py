@@ -188,7 +188,7 @@ def _match_tracks(previous: list[Region], current: list[Region]) -> np.ndarray:
 
 def _assign(cost: np.ndarray) -> np.ndarray:
     """Each row's column in the least-cost assignment (scipy's ``linear_sum_assignment``):
-    one landmark's is its one region, without the solver or scipy's import (0.3 s of a
+    one landmark's is its one region, without the solver or scipy's import (0.5-0.6 s of a
     process)."""
     if cost.shape == (1, 1) and np.isfinite(cost[0, 0]):
         return np.zeros(1, np.intp)
