@@ -17,7 +17,9 @@ from uvs.records import Measurement, Move
 from uvs.servo.core import ServoCore
 from uvs.servo.estimate import difference_column, secant_correction
 from uvs.servo.loop import ServoLoop
+from uvs.servo.noise import NOISE_MARGIN
 from uvs.servo.stopping import Stop
+from uvs.vectors import norm
 
 
 class Fixation:
@@ -38,6 +40,17 @@ class Fixation:
         """(2,) mean landmark centroid displacement over the image width, from omega."""
         assert loop.layout is not None
         return loop.layout.fixation_error(loop.last.omega)
+
+    @staticmethod
+    def error_noise(loop: ServoCore) -> float:
+        """One frame's noise in the norm of :meth:`error` (zero noise-free): each of its two
+        entries a mean over the landmarks of the measured per-entry noise."""
+        if not loop.noise_norm:
+            return 0.0
+        assert loop.layout is not None
+        per_entry = loop.noise
+        return float(np.hypot(*(norm(per_entry[rows]) / len(rows)
+                                for rows in loop.layout.fixation_rows)))
 
     def fixate(self, loop: ServoLoop) -> Iterator[Move]:
         """Rotate on the fixation axes until the fixation point sits at its target position."""
@@ -67,10 +80,12 @@ class Fixation:
             omega_before = loop.last.omega
             g, cols = self.jacobian, self.columns
 
+            noise = self.error_noise(loop)
+
             def update(meas: Measurement, step=step, before=before, g=g, cols=cols,
-                       omega_before=omega_before) -> None:
-                if g is None:
-                    return None
+                       omega_before=omega_before, noise=noise) -> None:
+                if g is None or norm(g @ step) < NOISE_MARGIN * noise:
+                    return None  # the move's predicted effect would be the noise's
                 change = layout.fixation_error(meas.omega) - before
                 g += secant_correction(change - g @ step, step)
                 if cols is not None:
