@@ -48,9 +48,8 @@ class Fixation:
         if not loop.noise_norm:
             return 0.0
         assert loop.layout is not None
-        per_entry = loop.noise
-        return float(np.hypot(*(norm(per_entry[rows]) / len(rows)
-                                for rows in loop.layout.fixation_rows)))
+        tx, ty = (norm(loop.noise[rows]) / len(rows) for rows in loop.layout.fixation_rows)
+        return float(np.hypot(tx, ty))
 
     def fixate(self, loop: ServoLoop) -> Iterator[Move]:
         """Rotate on the fixation axes until the fixation point sits at its target position."""
