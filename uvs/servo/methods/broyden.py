@@ -47,6 +47,31 @@ def updater(c: ServoLoop, secant: Secant, jac: np.ndarray, step: np.ndarray,
     return update
 
 
+def joint_updater(c: ServoLoop, joint: Secant, jac: np.ndarray, fix: Fixation,
+                  step: np.ndarray, fix_part: np.ndarray, before: np.ndarray
+                  ) -> Callable[[Measurement], int | None]:
+    """Under measured noise, the secant update of ``jac`` and of fixation's omega columns
+    together (in place), over the whole move, servo part ``step`` and fixation part
+    ``fix_part`` (``joint``: a :class:`Secant` scaled by the servoed and then the fixation
+    axes' perturbation sizes). Fixation's own moves correct its columns only where their effect
+    stands out of the noise (:meth:`Fixation.fixate`), so under noise the columns would stay
+    those of the start's probe, and the error of their prediction, taken off each step's change,
+    went into ``jac``."""
+    assert fix.columns is not None
+    columns = fix.columns
+    k = jac.shape[1]
+
+    def update(meas: Measurement) -> int | None:
+        both = np.hstack([jac, columns])
+        updated = joint.update(both, meas.omega - before, np.concatenate([step, fix_part]),
+                               c.rows, c.noise_norm)
+        if updated is not None:
+            jac[:] = both[:, :k]
+            columns[:] = both[:, k:]
+        return updated
+    return update
+
+
 class Trust:
     """The trust factor on the step limits: a step reaches at most ``factor`` of them. It
     halves when a step reduces |omega| by less than a quarter of what the estimate predicted,
@@ -95,6 +120,10 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
     drift = np.zeros(c.last.omega.size) if cfg.target_motion == "estimate" else None
     c.drift = drift
     secant = Secant(scale, drift)
+    # under noise, with fixation and no target motion: the step's update takes in fixation's
+    # columns too (joint_updater)
+    joint = Secant(c.perturbation[list(c.axes) + list(c.fixation_axes)]) \
+        if c.fixation_axes and drift is None and c.noise_norm > 0 else None
     yield from fix.fixate(c)
     jac = yield from calibrate(c, 1.0, INITIAL_SWEEP, c.precise_frames())
     k = len(c.axes)
@@ -105,11 +134,14 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         # sweep, made while the target moves on, loses it
         stalled = drift is None and \
             c.stalled_cycles in (STALL_RECALIBRATE, 2 * STALL_RECALIBRATE)
-        if secant.rejected >= 3 or stalled or c.staleness() > STALE \
+        rejected = max(secant.rejected, joint.rejected if joint is not None else 0)
+        if rejected >= 3 or stalled or c.staleness() > STALE \
                 or np.linalg.cond(jac[c.rows] * scale) > cfg.condition_max:
             sign = -sign
             jac = yield from calibrate(c, sign, error_scale(c), c.precise_frames())
             secant.rejected, trust = 0, Trust()
+            if joint is not None:
+                joint.rejected = 0
         step = trust.bound(c, c.limit(gain(c) * c.solve(jac)))
         if drift is not None:  # to where the target will be after the move: the trust
             # region bounds the correction of the error, not the following of the target
@@ -130,8 +162,11 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
         expected = before + jac @ step + (0.0 if drift is None else drift)
         predicted = norm(before[rows]) - norm(expected[rows])
         fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
-
-        yield from c.move(cmd, "step", update=updater(c, secant, jac, step, before, fixing))
+        if joint is not None and fix.columns is not None and np.any(fix_part):
+            update = joint_updater(c, joint, jac, fix, step, fix_part, before)
+        else:
+            update = updater(c, secant, jac, step, before, fixing)
+        yield from c.move(cmd, "step", update=update)
         if c.recovered:  # the step lost sight of a landmark and was undone: be more careful
             trust.lost()
         else:
