@@ -57,7 +57,7 @@ def test_under_noise_a_step_corrects_fixation_columns_with_the_jacobian():
     loop = SimpleNamespace(rows=np.arange(6), noise_norm=1e-3)
     step, fix_part, before = rng.normal(size=4), rng.normal(size=2), rng.normal(size=6)
     after = before + servo_true @ step + fix_true @ fix_part
-    update = joint_updater(loop, Secant(np.ones(6)), jac, fix, step, fix_part, before)
+    update = joint_updater(loop, Secant(np.ones(6)), jac, fix.columns, step, fix_part, before)
     assert update(Measurement(omega=after)) == -1
     both = np.hstack([jac, fix.columns])
     np.testing.assert_allclose(both @ np.concatenate([step, fix_part]), after - before,

@@ -59,6 +59,7 @@ class Fixation:
         fa = loop.fixation_axes
         layout = loop.layout
         assert layout is not None
+        noise = self.error_noise(loop)
         for _ in range(cfg.fixation_iterations):
             err = self.error(loop)
             # the tolerance tightens as the rest of omega settles, so the run can converge
@@ -78,8 +79,6 @@ class Fixation:
             before = err
             omega_before = loop.last.omega
             g, cols = self.jacobian, self.columns
-
-            noise = self.error_noise(loop)
 
             def update(meas: Measurement, step=step, before=before, g=g, cols=cols,
                        omega_before=omega_before, noise=noise) -> None:

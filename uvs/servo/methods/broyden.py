@@ -47,7 +47,7 @@ def updater(c: ServoLoop, secant: Secant, jac: np.ndarray, step: np.ndarray,
     return update
 
 
-def joint_updater(c: ServoLoop, joint: Secant, jac: np.ndarray, fix: Fixation,
+def joint_updater(c: ServoLoop, joint: Secant, jac: np.ndarray, columns: np.ndarray,
                   step: np.ndarray, fix_part: np.ndarray, before: np.ndarray
                   ) -> Callable[[Measurement], int | None]:
     """Under measured noise, the secant update of ``jac`` and of fixation's omega columns
@@ -56,9 +56,7 @@ def joint_updater(c: ServoLoop, joint: Secant, jac: np.ndarray, fix: Fixation,
     axes' perturbation sizes). Fixation's own moves correct its columns only where their effect
     stands out of the noise (:meth:`Fixation.fixate`), so under noise the columns would stay
     those of the start's probe, and the error of their prediction, taken off each step's change,
-    went into ``jac``."""
-    assert fix.columns is not None
-    columns = fix.columns
+    went into ``jac``. ``columns``: fixation's (rows, 2) array, corrected in place."""
     k = jac.shape[1]
 
     def update(meas: Measurement) -> int | None:
@@ -161,10 +159,10 @@ def broyden(c: ServoLoop, fix: Fixation) -> Iterator[Move]:
             fix_part = kept[list(c.fixation_axes)] if c.fixation_axes else fix_part
         expected = before + jac @ step + (0.0 if drift is None else drift)
         predicted = norm(before[rows]) - norm(expected[rows])
-        fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
         if joint is not None and fix.columns is not None and np.any(fix_part):
-            update = joint_updater(c, joint, jac, fix, step, fix_part, before)
+            update = joint_updater(c, joint, jac, fix.columns, step, fix_part, before)
         else:
+            fixing = fix.columns @ fix_part if fix.columns is not None else 0.0
             update = updater(c, secant, jac, step, before, fixing)
         yield from c.move(cmd, "step", update=update)
         if c.recovered:  # the step lost sight of a landmark and was undone: be more careful
