@@ -116,3 +116,36 @@ def test_noise_costs_a_short_path(experiments):
         ratios.append(result.path_ratio)
         moves.append(result.outcome.moves)
     assert np.median(ratios) < 2.0 and np.median(moves) < 80
+
+
+@pytest.mark.parametrize("settle_moves, expected", [(None, 16), (8, 8), (3, 3)])
+def test_settling_takes_the_timings_own_number_of_averaging_moves(settle_moves, expected):
+    # unset, look-then-move settles by 16 averaging moves (what measured best at 2 px); a set
+    # number is kept
+    plant = NoisyPlant(0.01, seed=3)
+    cfg = ServoConfig.of(method="broyden", perturbation_translation=0.05,
+                         step_translation=0.5, tolerance=1e-4, max_moves=400, frames=64,
+                         settle_moves=settle_moves)
+    c = Controller(plant.measure, plant.actuate, ACTS, cfg)
+    moves = list(c.run())
+    assert c.outcome.status == "converged", c.outcome
+    assert f"then {expected} averaging moves" in c.outcome.reason
+    assert sum(m.note == "settle" for m in moves) >= expected
+
+
+@pytest.mark.parametrize("settle_moves, look, in_time", [(None, 16, 8), (5, 5, 5)])
+def test_each_timing_resolves_an_unset_number_of_averaging_moves(settle_moves, look, in_time):
+    # 16 cost broyden in time more frames for the same success (docs/noise.md): 8 there
+    from uvs.servo.continuous import ContinuousController
+    from uvs.servo.core import ServoCore
+
+    plant = NoisyPlant(0.01)
+    cores = {}
+    for timing, kind in (("look_then_move", ServoCore), ("continuous", ContinuousController)):
+        cfg = ServoConfig.of(timing=timing, settle_moves=settle_moves)
+        cores[timing] = kind(plant.measure, plant.actuate, ACTS, cfg).settle_moves()
+    assert cores == {"look_then_move": look, "continuous": in_time}
+
+def test_a_spec_leaves_the_number_of_averaging_moves_to_the_timing(experiments):
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    assert spec.servo.settle_moves is None

@@ -45,7 +45,9 @@ class NoiseSettings:
     # look-then-move and frame in continuous timing (ServoCore.damping_mode), as a spec's is
     damping: str = "auto"
     samples: int = 3  # measurements at rest at the start to estimate the noise floor
-    settle_moves: int = 8  # averaging moves once |omega| is at the noise floor
+    # averaging moves once |omega| is at the noise floor; None: the timing's own
+    # (ServoCore.settle_moves: 16 look-then-move, 8 in continuous timing)
+    settle_moves: int | None = None
     frames: int = 64  # with measured noise: most frames averaged at rest per precise measurement
 
 

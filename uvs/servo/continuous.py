@@ -120,6 +120,9 @@ class ContinuousController(ServoCore):
 
     # servo.damping: auto in time: one frame's noise (measured did worse at 1 px, docs/noise.md)
     AUTO_DAMPING = "frame"
+    # servo.settle_moves unset in time: 8 (16 gave broyden the same 96% at 1 px on 50
+    # fig3a-continuous starts for 2,676 frames against 2,128, its p90 at the frame budget)
+    AUTO_SETTLE_MOVES = 8
 
     # its sweeps average as many frames as make each column's change stand NOISE_MARGIN times
     # out of the noise of the means (sweep_frames); doubling back besides cost broyden 25%
@@ -282,7 +285,7 @@ class ContinuousController(ServoCore):
                     + (0.0 if self.drift is None else self.drift * (self.now - seen))
             yield from self._frame(self._command(jac, omega, gain), "frame", learn=True)
             if self.norm() < self.tolerance and self.noise_norm > 0 and self.drift is None \
-                    and cfg.noise.settle_moves > 0:  # as look-then-move: average the rest out
+                    and self.settle_moves() > 0:  # as look-then-move: average the rest out
                 yield from settle(self, Fixation(()), f"|omega| = {self.norm():.3g} < "
                                   f"tolerance {self.tolerance:.3g} (the measured noise floor)")
             if self.norm() < self.tolerance:

@@ -52,6 +52,9 @@ class ServoCore(Progress):
     redo_in_noise = True
     # servo.damping: auto here: what measured best look-then-move (docs/noise.md)
     AUTO_DAMPING = "measured"
+    # servo.settle_moves unset here: 16 (fig3a at 2 px, 200 starts: 94 -> 98% affine, 92 -> 96%
+    # projective against 8, docs/noise.md)
+    AUTO_SETTLE_MOVES = 16
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object],
@@ -128,6 +131,11 @@ class ServoCore(Progress):
         """``servo.damping`` in force: ``auto`` is this timing's :attr:`AUTO_DAMPING`."""
         mode = self.config.noise.damping
         return self.AUTO_DAMPING if mode == "auto" else mode
+
+    def settle_moves(self) -> int:
+        """``servo.settle_moves`` in force: unset, this timing's :attr:`AUTO_SETTLE_MOVES`."""
+        moves = self.config.noise.settle_moves
+        return self.AUTO_SETTLE_MOVES if moves is None else moves
 
     def damping(self) -> float:
         """The noise that damps a step (``servo.damping``): one frame's (``frame``), or that of

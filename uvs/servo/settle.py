@@ -37,7 +37,7 @@ def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
     jac = (yield from calibrate(loop, 1.0, frames=loop.sweep_frames(1.0))).copy()
     shrink = loop.damping_mode() == "measured"
     k = 0
-    while k < loop.config.noise.settle_moves:
+    while k < loop.settle_moves():
         near = bool(np.linalg.norm(loop.last.omega[loop.rows]) <= OFF_FLOOR * loop.floor())
         # damped (or shrunk) by the noise of the mean
         step = loop.solve(jac, damping=loop.floor(), shrink=near and shrink)
@@ -48,6 +48,6 @@ def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
         yield from loop.displace(loop.in_view(cmd, jac, fixation.columns), "step",
                                  note="settle", frames=frames)
         loop.end_cycle()
-    raise Stop("converged", f"{reason}; then {loop.config.noise.settle_moves} averaging moves of "
+    raise Stop("converged", f"{reason}; then {loop.settle_moves()} averaging moves of "
                f"{frames} frames each (|omega| within {OFF_FLOOR:g} x the noise of the mean "
                f"{loop.floor():.3g})")

@@ -33,6 +33,8 @@ class LoopState(Protocol):
 
     def norm(self) -> float: ...
 
+    def settle_moves(self) -> int: ...
+
 
 class Stop(Exception):
     """Ends a run: raised inside the move machinery, caught by the controller."""
@@ -66,7 +68,7 @@ def check_end(loop: LoopState, norm: float) -> None:
     ``divergence.factor``."""
     cfg = loop.config
     if norm < loop.tolerance and loop.noise_norm > 0 and not loop.settling \
-            and cfg.noise.settle_moves > 0 and loop.jacobian is not None:
+            and loop.settle_moves() > 0 and loop.jacobian is not None:
         raise Settle(f"|omega| = {norm:.3g} < tolerance {loop.tolerance:.3g} (the measured "
                      f"noise floor)")
     if norm < loop.tolerance and not loop.settling:

@@ -273,7 +273,9 @@ class ServoSpec(Strict):
     # 62% with measured, on the same 50 starts and noise)
     damping: Literal["auto", "frame", "measured"] = "auto"
     noise_samples: Annotated[int, Field(ge=1, le=1000)] = 3
-    settle_moves: Annotated[int, Field(ge=0, le=100_000)] = 8
+    # averaging moves at the noise floor; null (the default): 16 look-then-move, 8 in
+    # continuous timing, what measured best in each (docs/noise.md)
+    settle_moves: Annotated[int, Field(ge=0, le=100_000)] | None = None
     frames: Annotated[int, Field(ge=1, le=10_000)] = 64
     gain: Annotated[float, Field(gt=0, le=2)] | None = None
     excitation: Annotated[float, Field(ge=0, le=10)] = 0.3
