@@ -2,7 +2,8 @@
 (the calibration sweep's deliberate moves, broyden's exciting perturbations, steps, fixation,
 settling's averaging moves, the moves back after a lost frame), and by phase (before |omega|
 first falls under the run's tolerance, and after), as shares of the whole path and as the
-path ratio each part adds.
+path ratio each part adds; and the frames each part measured (a move averaged at rest counts
+all its frames), as shares of all the frames and as each part's frames a run.
 
     python benchmarks/path_split.py [--spec experiments/fig3a.yaml] [--starts 50]
         [--noise 2] [--method broyden] [--set servo.damping=measured] [--report F.md]
@@ -28,9 +29,11 @@ from uvs.spec.schema import load_spec, spec_from_mapping
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def split(run: Run) -> tuple[dict[str, float], float, float]:
-    """Path length per move kind and phase of one run; the start distance; its success."""
+def split(run: Run) -> tuple[dict[str, float], dict[str, int], float, float]:
+    """Path length and frames per move kind and phase of one run; the start distance; its
+    success."""
     by: dict[str, float] = defaultdict(float)
+    frames: dict[str, int] = defaultdict(int)
     last = run.pose()[:3, 3].copy()
     reached = False
     tolerance = None
@@ -40,12 +43,14 @@ def split(run: Run) -> tuple[dict[str, float], float, float]:
         last = here
         tolerance = getattr(run.controller, "tolerance", tolerance)
         label = move.kind if move.kind != "step" or not move.note else f"step ({move.note})"
-        by[f"{'after' if reached else 'before'} the floor: {label}"] += length
+        key = f"{'after' if reached else 'before'} the floor: {label}"
+        by[key] += length
+        frames[key] += move.frames
         if tolerance is not None and move.omega_norm < tolerance:
             reached = True
     result = run.result
     assert result is not None
-    return by, result.start_distance, float(result.success(0.02))
+    return by, frames, result.start_distance, float(result.success(0.02))
 
 
 def main() -> None:
@@ -71,25 +76,32 @@ def main() -> None:
         spec = spec_from_mapping(raw, args.spec)
     table = Table(f"| {args.spec}, {args.method}, {args.noise:g} px, {args.starts} starts"
                   + "".join(f", {s}" for s in args.set)
-                  + " | share of the path | path ratio it adds (median) |",
-                  "| --- | --- | --- |")
+                  + " | share of the path | path ratio it adds (median) | share of the frames"
+                  " | frames a run (median) |",
+                  "| --- | --- | --- | --- | --- |")
     table.seeds.append(str(spec.seed))
     parts: list[dict[str, float]] = []
+    counts: list[dict[str, int]] = []
     ratios, wins = [], []
     for job in make_jobs(spec, [args.method], [args.noise], args.starts):
         run = Run(with_method(spec, args.method), render=False,
                   start=Start(np.array(job.start2world), pixel_noise=job.noise, stream=job.start))
-        by, distance, win = split(run)
+        by, frames, distance, win = split(run)
         parts.append({k: v / distance for k, v in by.items()})
+        counts.append(frames)
         ratios.append(sum(by.values()) / distance)
         wins.append(win)
     total = sum(sum(p.values()) for p in parts)
+    all_frames = sum(sum(c.values()) for c in counts)
     for key in sorted({k for p in parts for k in p}):
         share = sum(p.get(key, 0.0) for p in parts) / total
+        framed = sum(c.get(key, 0) for c in counts) / all_frames
         table.add(f"| {key} | {100 * share:.1f}% | "
-                  f"{statistics.median(p.get(key, 0.0) for p in parts):.3f} |")
+                  f"{statistics.median(p.get(key, 0.0) for p in parts):.3f} | "
+                  f"{100 * framed:.1f}% | {statistics.median(c.get(key, 0) for c in counts):.0f} |")
     table.add(f"| the whole path (success within 2% and 1 deg: {100 * np.mean(wins):.0f}%) | "
-              f"100% | {statistics.median(ratios):.3f} |")
+              f"100% | {statistics.median(ratios):.3f} | 100% | "
+              f"{statistics.median(sum(c.values()) for c in counts):.0f} |")
     table.report(args.report)
 
 
