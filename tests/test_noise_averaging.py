@@ -146,6 +146,7 @@ def test_each_timing_resolves_an_unset_number_of_averaging_moves(settle_moves, l
         cores[timing] = kind(plant.measure, plant.actuate, ACTS, cfg).settle_moves()
     assert cores == {"look_then_move": look, "continuous": in_time}
 
+
 def test_a_spec_leaves_the_number_of_averaging_moves_to_the_timing(experiments):
     spec, _ = load_spec(experiments / "fig3a.yaml")
     assert spec.servo.settle_moves is None
