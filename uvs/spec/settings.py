@@ -59,7 +59,7 @@ SETTINGS: tuple[Setting, ...] = (
             "one frame's noise, as frame does, but after a mean at rest); settling shrinks its "
             "steps as look-then-move's"),
     Setting("servo.noise_samples", _T, _T),
-    Setting("servo.settle_moves", _T, _T),
+    Setting("servo.settle_moves", _T, _T, "unset: 16 look-then-move, 8 in continuous timing"),
     Setting("servo.frames", _T, _T),
     Setting("servo.gain", _T, _T),
     Setting("servo.excitation", _T, _F, "broyden's exciting perturbation between moves"),
