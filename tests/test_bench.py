@@ -182,8 +182,9 @@ def test_a_noisy_success_rate_does_not_hang_on_the_spec_seed(experiments):
     # realisation of the noise from many places, and its rate hung on the seed. This row gave
     # 11, 7 and 0 successes of 12 for seeds 0, 3 and 7301 (intervals apart); drawn per start,
     # 10, 8 and 8. Run cheaper (all three at 12 starts: 14 s): the two seeds furthest apart
-    # before, 6 starts each (5 and 4 successes now; the old streams' 11 and 0 of 12 would give
-    # Wilson intervals that do not meet at 6 starts).
+    # before, 6 starts each (5 and 5 successes now, 5 and 4 with 8 averaging moves at the floor;
+    # the old streams' 11 and 0 of 12 would give Wilson intervals that do not meet at 6
+    # starts).
     from uvs.bench.intervals import wilson
 
     # (with one frame's noise damping every step, the default until 3985676: with the measured
