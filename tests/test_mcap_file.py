@@ -150,3 +150,27 @@ def test_files_written_on_several_threads_keep_their_own_chunks(tmp_path):
 
     with ThreadPoolExecutor(4) as pool:
         assert all(pool.map(one, range(12)))
+
+
+def _write_in_child(path):
+    _write(path)
+
+
+def test_a_forked_child_writes_its_own_files(tmp_path):
+    """The process's one writer thread does not exist in a forked child (a bench's workers):
+    the child starts its own, instead of queueing its chunks for a thread that never runs."""
+    import multiprocessing
+
+    written = _write(tmp_path / "parent.mcap")  # the parent's writer thread is started
+    child = multiprocessing.get_context("fork").Process(
+        target=_write_in_child, args=(tmp_path / "child.mcap",))
+    child.start()
+    child.join(timeout=60)
+    if child.exitcode is None:
+        child.kill()
+    assert child.exitcode == 0
+    for name in ("parent.mcap", "child.mcap"):
+        with open(tmp_path / name, "rb") as fh:
+            got = [(c.id, m.log_time, m.data) for _s, c, m in SeekingReader(fh).iter_messages(
+                log_time_order=False)]
+        assert got == [(c, t, d) for c, t, _p, _k, d in written]

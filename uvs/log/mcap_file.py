@@ -6,7 +6,7 @@ between the chunks, and a summary (schemas, channels, statistics, chunk, attachm
 metadata indexes, summary offsets) before the footer. On the caller's thread a message costs
 one ``struct.pack_into`` of its record header and one copy of its payload (given whole or in
 parts: an image's pixels are copied straight from the array) into the chunk's buffer; the
-chunk is compressed in one zstd call on the writer's one thread, which releases the GIL for
+chunk is compressed in one zstd call on the process's one writer thread, which releases the GIL for
 all of it. The ``mcap`` package's writer, which uvs used before, builds a record object per
 message and copies every payload into a ``BytesIO``; the files it writes and these are read by
 the same readers (tests/test_mcap_file.py, tests/test_log.py: the ``mcap`` readers, the stream
@@ -21,6 +21,7 @@ error is raised to the caller of that flush.
 
 from __future__ import annotations
 
+import os
 import struct
 import threading
 from array import array
@@ -44,6 +45,30 @@ ZSTD_LEVEL = 3  # zstd's default, the ``mcap`` writer's
 _FREE: list[np.ndarray] = []
 _FREE_LOCK = threading.Lock()  # files written on several threads at once take turns at it
 KEPT_BUFFERS = 2
+# One writer thread for every file of the process, started with the first (a thread of its
+# own per file cost 0.1-0.3 ms a file to start and join, a fifth of a 14-move run's log), and
+# a zstd compressor per thread that compresses: a new one allocates its tables on its first
+# chunk, 1.5 ms for four 300 kB images against 0.55 ms for one used before. Keyed by process,
+# so that a forked child starts its own thread (the parent's does not exist in it).
+_WRITER: tuple[int, ThreadPoolExecutor] | None = None
+_WRITER_LOCK = threading.Lock()
+_COMPRESSORS = threading.local()
+
+
+def _writer_thread() -> ThreadPoolExecutor:
+    global _WRITER
+    with _WRITER_LOCK:
+        if _WRITER is None or _WRITER[0] != os.getpid():
+            _WRITER = (os.getpid(), ThreadPoolExecutor(1, thread_name_prefix="uvs-log-flush"))
+        return _WRITER[1]
+
+
+def _compress(data) -> bytes:
+    """``data`` compressed by this thread's zstd compressor (its output is a fresh one's)."""
+    compressor = getattr(_COMPRESSORS, "zstd", None)
+    if compressor is None:
+        compressor = _COMPRESSORS.zstd = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+    return compressor.compress(data)
 
 
 def _take_buffer(capacity: int) -> np.ndarray:
@@ -132,7 +157,7 @@ class McapFile:
         self._attachment_indexes: list[bytes] = []
         self._metadata_indexes: list[bytes] = []
         self._attachments = self._metadata = 0
-        self._thread = ThreadPoolExecutor(1, thread_name_prefix="uvs-log-flush")
+        self._thread = _writer_thread()
         self._in_flight: Future | None = None
         # chunks and (record, index opcode, index tail) to be written, in order; the writer
         # thread pops each once it is in the file
@@ -227,7 +252,6 @@ class McapFile:
             if failed is not None:
                 raise failed
         finally:
-            self._thread.shutdown()
             self._chunk.view.release()
             _give_back(self._chunk.buf)
 
@@ -300,7 +324,7 @@ class McapFile:
 
     def _write_chunk(self, chunk: _Chunk) -> None:
         with chunk.view[:chunk.size] as records:  # one call: the GIL released for all of it
-            compressed = zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress(records)
+            compressed = _compress(records)
         head = struct.pack("<QQQI", chunk.start, chunk.end, chunk.size, 0) + _text("zstd") \
             + struct.pack("<Q", len(compressed))
         chunk_at = self._offset

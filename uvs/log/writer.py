@@ -3,6 +3,7 @@ file of :mod:`uvs.log.mcap_file` (its chunks compressed and written on a backgro
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from pathlib import Path
@@ -38,6 +39,19 @@ from uvs.log.schemas import (
 from uvs.records import Move
 
 
+@functools.cache
+def _descriptors(message_type) -> bytes:
+    """The serialised file descriptor set of a Foxglove protobuf message, built once a process
+    (3 of them cost 0.2 ms, a tenth of a short run's log)."""
+    return build_file_descriptor_set(message_type).SerializeToString()
+
+
+@functools.cache
+def _schema_texts() -> dict[str, bytes]:
+    """The JSON schemas of the run log's topics as bytes, dumped once a process."""
+    return {name: json.dumps(schema).encode() for name, schema in SCHEMAS.items()}
+
+
 def _open(path: Path, meta: dict[str, str],
           chunk_size: int = 1024 * 1024) -> tuple[Any, McapFile, int]:
     """The file, a started MCAP writer and the id of the foxglove.RawImage schema.
@@ -47,8 +61,7 @@ def _open(path: Path, meta: dict[str, str],
     stream = open(path, "wb")  # noqa: SIM115 - closed by the log's close()
     writer = McapFile(stream, chunk_size=chunk_size)
     writer.start(profile="", library=f"uvs {meta.get('uvs_version', '')}")
-    image_schema = writer.register_schema(
-        "foxglove.RawImage", "protobuf", build_file_descriptor_set(RawImage).SerializeToString())
+    image_schema = writer.register_schema("foxglove.RawImage", "protobuf", _descriptors(RawImage))
     return stream, writer, image_schema
 
 
@@ -76,19 +89,19 @@ class RunLog:
             [[v if np.isfinite(v) else None for v in row]
              for row in np.asarray(joint_limits).tolist()]
         self._channels: dict[str, int] = {}
-        texts = {name: json.dumps(schema).encode() for name, schema in SCHEMAS.items()}
+        texts = _schema_texts()
         schema_ids = {name: self._writer.register_schema(name, "jsonschema", text)
                       for name, text in texts.items()}
         for topic, schema in TOPICS.items():
             self._channels[topic] = self._writer.register_channel(topic, "json",
                                                                   schema_ids[schema])
             self._advertise(topic, "json", schema, "jsonschema", texts[schema])
-        image_fds = build_file_descriptor_set(RawImage).SerializeToString()
+        image_fds = _descriptors(RawImage)
         for topic in IMAGE_TOPICS:
             self._channels[topic] = self._writer.register_channel(topic, "protobuf",
                                                                   image_schema)
             self._advertise(topic, "protobuf", "foxglove.RawImage", "protobuf", image_fds)
-        scene_fds = build_file_descriptor_set(SceneUpdate).SerializeToString()
+        scene_fds = _descriptors(SceneUpdate)
         scene_schema = self._writer.register_schema("foxglove.SceneUpdate", "protobuf",
                                                     scene_fds)
         self._channels[SCENE_TOPIC] = self._writer.register_channel(SCENE_TOPIC, "protobuf",
