@@ -80,6 +80,21 @@ def test_batches_keep_job_order_and_send_each_spec_once(experiments):
         list(map(repr, [run_job(j) for j in work[:4]]))
 
 
+def test_guided_batches_shrink_to_the_end_in_job_order(experiments):
+    from uvs.bench.executors import GUIDED_SHARE, MIN_BATCH, guided_batches
+
+    spec, _ = load_spec(experiments / "fig3a.yaml")
+    work = make_jobs(spec, ["broyden", "calibration"], [0.0], 300)
+    parts = guided_batches(work, 2)
+    sizes = [len(b.jobs) for b in parts]
+    assert sizes[0] == 600 // (GUIDED_SHARE * 2) and sizes == sorted(sizes, reverse=True)
+    assert min(sizes[:-1]) == MIN_BATCH and sum(sizes) == 600
+    assert all(len(b.specs) == 1 for b in parts)
+    assert [(j.method, j.start) for b in parts for _, j in b.jobs] == \
+        [(j.method, j.start) for j in work]
+    assert [len(b.jobs) for b in guided_batches(work[:3], 2)] == [3]
+
+
 def test_moving_target_tracking_stays_bounded(experiments, tmp_path):
     spec, _ = load_spec(experiments / "fig3a-moving.yaml")
     slow = make_jobs(spec, ["broyden"], [0.0], 2, moving=True)

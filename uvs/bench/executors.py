@@ -15,7 +15,11 @@ from uvs.errors import UvsError
 from uvs.runs.workers import quiet_worker
 
 CONNECT_TIMEOUT = 3  # seconds to reach a Dask scheduler before giving up
-TASKS_PER_WORKER = 8  # Dask: batches per worker thread (a task per job cost 40% of a node)
+# Jobs go out in batches (a task per job cost a Dask node 40%), largest first: each batch is
+# the remaining jobs over GUIDED_SHARE x the workers, down to MIN_BATCH jobs, so that the last
+# batches are short and no worker idles long at the end while another finishes a big one.
+GUIDED_SHARE = 4
+MIN_BATCH = 4
 
 
 def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,
@@ -34,9 +38,9 @@ def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,
     pool = ProcessPoolExecutor(jobs, initializer=quiet_worker)
     try:
         out = []
-        for trial in pool.map(run_job, work, chunksize=max(1, len(work) // (8 * jobs))):
-            out.append(trial)
-            tick(1)
+        for trials in pool.map(run_batch, guided_batches(work, jobs)):
+            out.extend(trials)
+            tick(len(trials))
     except BaseException:  # Ctrl-C, SIGTERM, a failed job: drop the queued work at once
         pool.shutdown(wait=False, cancel_futures=True)
         raise
@@ -60,8 +64,10 @@ def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> l
                        f"{CONNECT_TIMEOUT} s ({type(exc).__name__}: {exc})") from None
     try:
         threads = max(1, sum(client.nthreads().values()))
-        parts = batches(work, threads * TASKS_PER_WORKER)
-        futures = client.map(run_batch, parts, pure=False)
+        parts = guided_batches(work, threads)
+        # in order, largest first: the scheduler's own order of independent tasks is its keys'
+        futures = [client.submit(run_batch, part, pure=False, priority=len(parts) - i)
+                   for i, part in enumerate(parts)]
         index = {f.key: i for i, f in enumerate(futures)}
         out: list[list[Trial]] = [[] for _ in futures]
         for future in as_completed(futures):
@@ -78,8 +84,14 @@ def _dask(work: Sequence[Job], scheduler: str, tick: Callable[[int], None]) -> l
 # (it cost trials about 15% of their time here, 7.5 -> 6.5 ms each on fig3a), and forked from
 # this process, which has uvs imported already, where spawning took 1.7-2.2 s of a bench's
 # start (0.2 s forked). A real cluster is its owner's to configure (docs/benchmarks.md).
+# Their event loops' health check every second instead of every 20 ms, the system and memory
+# monitors every 5 s and 1 s instead of 0.5 s and 0.1 s: 4% of a 4000-start bench's time here
+# (13.7 against 14.3 s, two runs each).
 LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
-                       "distributed.worker.multiprocessing-method": "fork"}
+                       "distributed.worker.multiprocessing-method": "fork",
+                       "distributed.admin.tick.interval": "1s",
+                       "distributed.admin.system-monitor.interval": "5s",
+                       "distributed.worker.memory.monitor-interval": "1s"}
 
 
 def _local_cluster(local_cluster):
@@ -99,15 +111,28 @@ class Batch:
     jobs: tuple[tuple[int, Job], ...]  # (index into specs, the job with spec_json "")
 
 
+def batch(work: Sequence[Job]) -> Batch:
+    """``work`` as one batch."""
+    specs: dict[str, int] = {}
+    jobs = tuple((specs.setdefault(j.spec_json, len(specs)),
+                  dataclasses.replace(j, spec_json="")) for j in work)
+    return Batch(tuple(specs), jobs)
+
+
 def batches(work: Sequence[Job], count: int) -> list[Batch]:
     """``work`` in at most ``count`` batches of consecutive jobs, in job order."""
     size = max(1, -(-len(work) // max(1, count)))
-    out = []
-    for i in range(0, len(work), size):
-        specs: dict[str, int] = {}
-        jobs = tuple((specs.setdefault(j.spec_json, len(specs)),
-                      dataclasses.replace(j, spec_json="")) for j in work[i:i + size])
-        out.append(Batch(tuple(specs), jobs))
+    return [batch(work[i:i + size]) for i in range(0, len(work), size)]
+
+
+def guided_batches(work: Sequence[Job], workers: int) -> list[Batch]:
+    """``work`` in batches of consecutive jobs, in job order, shrinking from the remaining
+    jobs over GUIDED_SHARE x ``workers`` down to MIN_BATCH."""
+    out, at = [], 0
+    while at < len(work):
+        size = max(MIN_BATCH, (len(work) - at) // (GUIDED_SHARE * max(1, workers)))
+        out.append(batch(work[at:at + size]))
+        at += size
     return out
 
 
