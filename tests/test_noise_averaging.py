@@ -150,3 +150,31 @@ def test_each_timing_resolves_an_unset_number_of_averaging_moves(settle_moves, l
 def test_a_spec_leaves_the_number_of_averaging_moves_to_the_timing(experiments):
     spec, _ = load_spec(experiments / "fig3a.yaml")
     assert spec.servo.settle_moves is None
+
+
+def test_a_settle_in_time_sweeps_again_when_its_step_sends_the_camera_away(experiments,
+                                                                            monkeypatch):
+    """fig3a-continuous start 42 at 1 px, perturbation: the first settle estimate's steps walk
+    the camera off (|omega| 0.011 -> 4.8, 14.6 units off at the frame budget); a fresh sweep
+    in its place converges. Look-then-move keeps none (its stall rule ends such a settle)."""
+    from uvs.servo.continuous import ContinuousController
+    from uvs.servo.core import ServoCore
+
+    assert ServoCore.SETTLE_RESWEEPS == 0 and ContinuousController.SETTLE_RESWEEPS > 0
+    spec, _ = load_spec(experiments / "fig3a-continuous.yaml")
+    pose = random_starts(spec, 43, rng=spec.seed)[42]
+    spec = with_method(spec, "perturbation")
+
+    def settle_sweeps(resweeps: int) -> tuple[str, int]:
+        monkeypatch.setattr(ContinuousController, "SETTLE_RESWEEPS", resweeps)
+        run = Run(spec, render=False, start=Start(pose, None, 1.0, 42))
+        kinds = [(m.kind, m.note) for m in run.moves()]
+        assert run.result is not None
+        settling = kinds[kinds.index(("step", "settle")):]
+        return run.result.outcome.status, sum(
+            1 for a, b in zip(settling, settling[1:], strict=False)
+            if a[0] != "calibration" and b[0] == "calibration")
+
+    assert settle_sweeps(0) == ("max_moves", 0)
+    status, sweeps = settle_sweeps(2)
+    assert status == "converged" and sweeps >= 1

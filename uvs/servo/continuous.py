@@ -123,6 +123,10 @@ class ContinuousController(ServoCore):
     # servo.settle_moves unset in time: 8 (16 gave broyden the same 96% at 1 px on 50
     # fig3a-continuous starts for 2,676 frames against 2,128, its p90 at the frame budget)
     AUTO_SETTLE_MOVES = 8
+    # settling in time has no stall rule: an estimate whose step sent the averaged |omega|
+    # away is replaced by a fresh sweep, twice at most (the perturbation method at 1 px on
+    # fig3a-continuous: its settle steps walked runs off to the frame budget)
+    SETTLE_RESWEEPS = 2
 
     # its sweeps average as many frames as make each column's change stand NOISE_MARGIN times
     # out of the noise of the means (sweep_frames); doubling back besides cost broyden 25%

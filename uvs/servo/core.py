@@ -55,6 +55,9 @@ class ServoCore(Progress):
     # servo.settle_moves unset here: 16 (fig3a at 2 px, 200 starts: 94 -> 98% affine, 92 -> 96%
     # projective against 8, docs/noise.md)
     AUTO_SETTLE_MOVES = 16
+    # settling: how many times a fresh sweep replaces an estimate whose step sent the averaged
+    # |omega| away (uvs.servo.settle); none here, where the stall rule ends such a settle
+    SETTLE_RESWEEPS = 0
 
     def __init__(self, measure: Callable[[], Measurement],
                  actuate: Callable[[np.ndarray], object],

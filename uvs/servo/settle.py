@@ -15,6 +15,9 @@ from uvs.servo.stopping import Stop
 from uvs.servo.sweep import calibrate
 
 OFF_FLOOR = noise.OFF_FLOOR  # an averaged |omega| this many times its own noise is corrected
+# a settle step that leaves the averaged |omega| over GROWTH times the best of the settle, and
+# OFF_FLOOR times its noise above it, sent the camera away: the estimate is refused
+GROWTH = 2.0
 
 
 def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
@@ -36,7 +39,8 @@ def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
     # single-frame steps
     jac = (yield from calibrate(loop, 1.0, frames=loop.sweep_frames(1.0))).copy()
     shrink = loop.damping_mode() == "measured"
-    k = 0
+    k = resweeps = 0
+    best = float(np.linalg.norm(loop.last.omega[loop.rows]))
     while k < loop.settle_moves():
         near = bool(np.linalg.norm(loop.last.omega[loop.rows]) <= OFF_FLOOR * loop.floor())
         # damped (or shrunk) by the noise of the mean
@@ -48,6 +52,13 @@ def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
         yield from loop.displace(loop.in_view(cmd, jac, fixation.columns), "step",
                                  note="settle", frames=frames)
         loop.end_cycle()
+        now = float(np.linalg.norm(loop.last.omega[loop.rows]))
+        if now > GROWTH * best and now - best > OFF_FLOOR * loop.floor() \
+                and resweeps < loop.SETTLE_RESWEEPS:
+            resweeps += 1
+            jac = (yield from calibrate(loop, 1.0, frames=loop.sweep_frames(1.0))).copy()
+            now = float(np.linalg.norm(loop.last.omega[loop.rows]))
+        best = min(best, now)
     raise Stop("converged", f"{reason}; then {loop.settle_moves()} averaging moves of "
                f"{frames} frames each (|omega| within {OFF_FLOOR:g} x the noise of the mean "
                f"{loop.floor():.3g})")
