@@ -95,12 +95,17 @@ LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
 
 
 def _local_cluster(local_cluster):
-    """A LocalCluster of this machine's two cores, one single-threaded worker process each."""
+    """A LocalCluster of this machine's two cores, one single-threaded worker process each.
+    Its processes log only what is critical: a worker's heartbeat that meets the scheduler
+    closing at the end printed a traceback to the bench's terminal (once in about 15 closes),
+    and a job's own error comes back through its future, raised here."""
+    import logging
+
     import dask
 
     with dask.config.set(LOCAL_WORKER_CONFIG):
         return local_cluster(n_workers=2, threads_per_worker=1, processes=True,
-                             dashboard_address=None)
+                             dashboard_address=None, silence_logs=logging.CRITICAL)
 
 
 @dataclasses.dataclass(frozen=True)
