@@ -12,7 +12,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from uvs.bench.trials import Job, Trial, run_job
 from uvs.errors import UvsError
-from uvs.runs.workers import quiet_worker
+from uvs.runs.workers import quiet_worker, stop_pool
 
 CONNECT_TIMEOUT = 3  # seconds to reach a Dask scheduler before giving up
 # Jobs go out in batches (a task per job cost a Dask node 40%), largest first: each batch is
@@ -42,7 +42,7 @@ def run_jobs(work: Sequence[Job], jobs: int = 1, scheduler: str | None = None,
             out.extend(trials)
             tick(len(trials))
     except BaseException:  # Ctrl-C, SIGTERM, a failed job: drop the queued work at once
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_pool(pool)
         raise
     pool.shutdown()
     return out

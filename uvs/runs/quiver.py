@@ -170,7 +170,7 @@ def compute_field(spec: Spec, field: FieldSpec, projection: str | None = None, j
     samples: list[Sample] = []
     results: Iterable[list[Sample]]
     if jobs > 1:
-        from uvs.runs.workers import quiet_worker
+        from uvs.runs.workers import quiet_worker, stop_pool
 
         pool = ProcessPoolExecutor(jobs, initializer=quiet_worker)
         results = pool.map(_chunk, args)
@@ -184,7 +184,7 @@ def compute_field(spec: Spec, field: FieldSpec, projection: str | None = None, j
                 progress(len(part))
     except BaseException:  # Ctrl-C, SIGTERM: drop the queued rows at once
         if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+            stop_pool(pool)
         raise
     if pool is not None:
         pool.shutdown()
