@@ -2,6 +2,7 @@
 
 import os
 import signal
+import tempfile
 import time
 from concurrent.futures import CancelledError, Future, ProcessPoolExecutor
 
@@ -9,9 +10,19 @@ from uvs.runs.workers import quiet_worker, stop_pool
 
 
 def _sleep(folder: str, seconds: float) -> float:
-    open(os.path.join(folder, str(os.getpid())), "w").close()  # noqa: SIM115 - a marker
+    os.close(tempfile.mkstemp(dir=folder)[0])  # a marker of each job that starts
     time.sleep(seconds)
     return seconds
+
+
+def _dead(pid: int) -> bool:
+    """Whether process ``pid`` has ended (gone, or a zombie not yet reaped; its exit code is
+    the executor's to collect, which races a join from here)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except FileNotFoundError:
+        return True
 
 
 def _never_ran(future: Future) -> bool:
@@ -23,8 +34,8 @@ def _never_ran(future: Future) -> bool:
 
 def test_a_stopped_pool_ends_its_workers_in_the_middle_of_a_job(tmp_path):
     """Under the CLI's SIGTERM handler (an interrupt), inherited by forked workers, a
-    terminated worker went on to its next job; with the pool stopped, each worker is ended by
-    SIGTERM while its job sleeps, and the queued jobs never start."""
+    terminated worker went on to its next job; with the pool stopped, each worker ends while its
+    job sleeps, and the queued jobs never start."""
     def as_interrupt(signum, frame):  # the handler uvs's CLI installs for a bench
         raise KeyboardInterrupt
 
@@ -37,12 +48,14 @@ def test_a_stopped_pool_ends_its_workers_in_the_middle_of_a_job(tmp_path):
                 break
             time.sleep(0.05)
         assert len(os.listdir(tmp_path)) == 2
-        processes = list(pool._processes.values())
+        pids = list(pool._processes)
         stop_pool(pool)
-        for process in processes:
-            process.join(timeout=60)
-        assert [p.exitcode for p in processes] == [-signal.SIGTERM] * 2
+        for _ in range(1200):  # (at most a minute)
+            if all(_dead(pid) for pid in pids):
+                break
+            time.sleep(0.05)
+        assert all(_dead(pid) for pid in pids)
         assert all(_never_ran(f) for f in futures)
-        assert len(os.listdir(tmp_path)) == 2  # no queued job started
+        assert len(os.listdir(tmp_path)) == 2  # no worker went on to a queued job
     finally:
         signal.signal(signal.SIGTERM, before)
