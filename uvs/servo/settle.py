@@ -40,9 +40,9 @@ def settle(loop: ServoCore, fixation: Fixation, reason: str) -> Iterator[Move]:
     jac = (yield from calibrate(loop, 1.0, frames=loop.sweep_frames(1.0))).copy()
     shrink = loop.damping_mode() == "measured"
     k = resweeps = 0
-    best = float(np.linalg.norm(loop.last.omega[loop.rows]))
+    now = best = float(np.linalg.norm(loop.last.omega[loop.rows]))  # the averaged |omega|
     while k < loop.settle_moves():
-        near = bool(np.linalg.norm(loop.last.omega[loop.rows]) <= OFF_FLOOR * loop.floor())
+        near = now <= OFF_FLOOR * loop.floor()
         # damped (or shrunk) by the noise of the mean
         step = loop.solve(jac, damping=loop.floor(), shrink=near and shrink)
         if near:
